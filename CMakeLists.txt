@@ -39,7 +39,21 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+# DDS vendors (both can be linked into one binary; the choice is made at run time with --dds).
+option(RMC_WITH_FASTDDS "Build the Fast DDS transport" ON)
+option(RMC_WITH_CYCLONEDDS "Build the Cyclone DDS transport" ON)
+if(RMC_WITH_FASTDDS)
+  find_package(fastcdr 1 REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)  # target: fastrtps (needs tinyxml2 found first)
+  find_program(RMC_FASTDDSGEN fastddsgen REQUIRED)
+endif()
+if(RMC_WITH_CYCLONEDDS)
+  find_package(CycloneDDS 0.10 REQUIRED)  # target: CycloneDDS::ddsc, function idlc_generate
+endif()
+
+add_subdirectory(idl)
 add_subdirectory(common)
+add_subdirectory(services)
 add_subdirectory(cli)
 
 if(RMC_BUILD_TESTS OR RMC_BUILD_BENCHMARKS)

@@ -9,5 +9,9 @@ namespace rmc::cli {
 void registerDynamicsCommands(CLI::App& app);
 // `rmc sim`: runs a scenario (plant + control scheme) and writes the run record as CSV.
 void registerSimCommands(CLI::App& app);
+// `rmc topic list|echo|hz`: watch the DDS topics of a running system (docs/watching.md).
+void registerTopicCommands(CLI::App& app);
+// `rmc launch`: the scenario on the four services as separate processes (lockstep or real time).
+void registerLaunchCommands(CLI::App& app);
 
 }  // namespace rmc::cli

@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   rmc::cli::registerDynamicsCommands(app);
   rmc::cli::registerSimCommands(app);
+  rmc::cli::registerTopicCommands(app);
+  rmc::cli::registerLaunchCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

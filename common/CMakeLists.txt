@@ -35,3 +35,38 @@ add_library(rmc_sim ${RMC_SIM_SOURCES})
 add_library(rmc::sim ALIAS rmc_sim)
 target_include_directories(rmc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rmc_sim PUBLIC rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
+
+# Transport: the interface, the QoS table and the in-process backend (no vendor code).
+add_library(rmc_transport
+  src/transport/messages.cpp
+  src/transport/topics.cpp
+  src/transport/qos_table.cpp
+  src/transport/inprocess.cpp)
+add_library(rmc::transport ALIAS rmc_transport)
+target_include_directories(rmc_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rmc_transport PUBLIC Eigen3::Eigen PRIVATE rmc_warnings yaml-cpp)
+
+# Vendor backends: the only code that includes generated types or vendor headers.
+if(RMC_WITH_FASTDDS)
+  file(GLOB RMC_FASTDDS_SOURCES CONFIGURE_DEPENDS src/transport/fastdds/*.cpp)
+  add_library(rmc_transport_fastdds ${RMC_FASTDDS_SOURCES})
+  target_link_libraries(rmc_transport_fastdds PUBLIC rmc_transport PRIVATE rmc_msgs_fastdds rmc_warnings)
+endif()
+if(RMC_WITH_CYCLONEDDS)
+  file(GLOB RMC_CYCLONEDDS_SOURCES CONFIGURE_DEPENDS src/transport/cyclonedds/*.cpp)
+  add_library(rmc_transport_cyclonedds ${RMC_CYCLONEDDS_SOURCES})
+  target_link_libraries(rmc_transport_cyclonedds PUBLIC rmc_transport PRIVATE rmc_msgs_cyclone rmc_warnings)
+endif()
+
+# makeParticipant() by name, with whichever backends are built.
+add_library(rmc_transport_all src/transport/factory.cpp)
+add_library(rmc::transport_all ALIAS rmc_transport_all)
+target_link_libraries(rmc_transport_all PUBLIC rmc_transport PRIVATE rmc_warnings)
+if(RMC_WITH_FASTDDS)
+  target_link_libraries(rmc_transport_all PRIVATE rmc_transport_fastdds)
+  target_compile_definitions(rmc_transport_all PRIVATE RMC_WITH_FASTDDS=1)
+endif()
+if(RMC_WITH_CYCLONEDDS)
+  target_link_libraries(rmc_transport_all PRIVATE rmc_transport_cyclonedds)
+  target_compile_definitions(rmc_transport_all PRIVATE RMC_WITH_CYCLONEDDS=1)
+endif()

@@ -11,6 +11,10 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   # tests and benchmarks (KDL is an independent reference, used only there)
   googletest libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libkdl-parser-dev libtinyxml-dev
+  # DDS: Fast DDS 2.9 (+ fastddsgen, which needs a Java runtime) and Cyclone DDS 0.10 (+ idlc, ddsperf)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless cyclonedds-dev cyclonedds-tools
+  # multi-process tests: fuser (stale shared-memory cleanup)
+  psmisc
   # scripts: benchmark tables and the scheme comparison figure
   python3 python3-matplotlib
 )

@@ -50,3 +50,101 @@ if(RMC_SIM_TESTS)
   target_link_libraries(rmc_test_sim PRIVATE rmc::control rmc::sim nlohmann_json::nlohmann_json)
   add_dependencies(rmc_test_sim rmc)
 endif()
+
+# Transport backends (one binary per vendor, plus the cross-vendor and in-process tests). Each DDS test uses a
+# domain id of its own (see tests/transport/README.md) so that tests can run in parallel.
+file(GLOB RMC_TRANSPORT_TESTS CONFIGURE_DEPENDS transport/transport_*_test.cpp)
+if(RMC_TRANSPORT_TESTS)
+  rmc_add_gtest(rmc_test_transport ${RMC_TRANSPORT_TESTS})
+  target_link_libraries(rmc_test_transport PRIVATE rmc::transport_all yaml-cpp)
+endif()
+file(GLOB RMC_FASTDDS_TESTS CONFIGURE_DEPENDS transport/fastdds_*_test.cpp)
+if(RMC_WITH_FASTDDS AND RMC_FASTDDS_TESTS)
+  rmc_add_gtest(rmc_test_transport_fastdds ${RMC_FASTDDS_TESTS})
+  target_link_libraries(rmc_test_transport_fastdds PRIVATE rmc::transport_all)
+endif()
+file(GLOB RMC_CYCLONEDDS_TESTS CONFIGURE_DEPENDS transport/cyclonedds_*_test.cpp)
+if(RMC_WITH_CYCLONEDDS AND RMC_CYCLONEDDS_TESTS)
+  rmc_add_gtest(rmc_test_transport_cyclonedds ${RMC_CYCLONEDDS_TESTS})
+  target_link_libraries(rmc_test_transport_cyclonedds PRIVATE rmc::transport_all)
+endif()
+file(GLOB RMC_INTEROP_TESTS CONFIGURE_DEPENDS transport/interop_*_test.cpp)
+if(RMC_WITH_FASTDDS AND RMC_WITH_CYCLONEDDS AND RMC_INTEROP_TESTS)
+  rmc_add_gtest(rmc_test_transport_interop ${RMC_INTEROP_TESTS})
+  target_link_libraries(rmc_test_transport_interop PRIVATE rmc::transport_all)
+endif()
+# Hot-path allocation of the transports: its own binary (it replaces malloc).
+file(GLOB RMC_TRANSPORT_ALLOCATION_TESTS CONFIGURE_DEPENDS transport/allocation_*_test.cpp)
+if(RMC_TRANSPORT_ALLOCATION_TESTS)
+  rmc_add_gtest(rmc_test_transport_allocation ${RMC_TRANSPORT_ALLOCATION_TESTS})
+  target_link_libraries(rmc_test_transport_allocation PRIVATE rmc::transport_all rmc_test_support)
+endif()
+
+# Bridge: safety supervisor, driver plugins.
+file(GLOB RMC_BRIDGE_TESTS CONFIGURE_DEPENDS bridge/*_test.cpp)
+if(RMC_BRIDGE_TESTS)
+  rmc_add_gtest(rmc_test_bridge ${RMC_BRIDGE_TESTS})
+  target_link_libraries(rmc_test_bridge PRIVATE rmc_bridge_core rmc::sim rmc::control)
+  add_dependencies(rmc_test_bridge rmc_driver_sim)
+endif()
+
+rmc_add_gtest(rmc_test_topic_cli cli/topic_cli_test.cpp)
+target_link_libraries(rmc_test_topic_cli PRIVATE rmc::transport_all nlohmann_json::nlohmann_json)
+add_dependencies(rmc_test_topic_cli rmc)
+
+# ---- Multi-process tests over real DDS participants (label dds) -----------------------------------------------
+# Each gets a DDS domain id of its own (120-139; tests/transport/README.md) and the loopback interface, so tests
+# run in parallel and never meet a developer's domain 0. The cleanup fixture removes Fast DDS shared-memory
+# files left by killed processes.
+add_test(NAME dds.shm_cleanup COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/clean_shm.sh)
+set_tests_properties(dds.shm_cleanup PROPERTIES FIXTURES_CLEANUP dds_shm LABELS dds)
+
+set(RMC_DDS_NEXT_DOMAIN 120)
+function(rmc_lockstep_test name scenario)
+  cmake_parse_arguments(ARG "" "" "LAUNCH;SETS" ${ARGN})
+  set(domain ${RMC_DDS_NEXT_DOMAIN})
+  math(EXPR next "${RMC_DDS_NEXT_DOMAIN} + 1")
+  set(RMC_DDS_NEXT_DOMAIN ${next} PARENT_SCOPE)
+  add_test(NAME dds.lockstep.${name}
+    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/${scenario}
+            "-DLAUNCH_ARGS=--domain;${domain};--loopback;${ARG_LAUNCH}" "-DSETS=${ARG_SETS}"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/${name} -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/compare_lockstep.cmake)
+  set_tests_properties(dds.lockstep.${name} PROPERTIES LABELS "dds;multiprocess" TIMEOUT 300
+                       FIXTURES_REQUIRED dds_shm)
+endfunction()
+
+# Several schemes (no estimator; parameter adaptation; bound estimation; disturbance observer), each vendor, mixed.
+rmc_lockstep_test(pd_gravity.fastdds planar2_pd_gravity.yaml LAUNCH --dds fastdds)
+rmc_lockstep_test(pd_gravity.cyclonedds planar2_pd_gravity.yaml LAUNCH --dds cyclonedds)
+rmc_lockstep_test(adaptive_slotine_li.panda.fastdds panda_adaptive_slotine_li.yaml LAUNCH --dds fastdds
+                  SETS duration_s=1.5)
+rmc_lockstep_test(adaptive_slotine_li.panda.cyclonedds panda_adaptive_slotine_li.yaml LAUNCH --dds cyclonedds
+                  SETS duration_s=1.5)
+rmc_lockstep_test(adaptive_slotine_li.panda.mixed panda_adaptive_slotine_li.yaml
+                  LAUNCH --dds cyclonedds --dds-bridge fastdds --dds-trajectory fastdds SETS duration_s=1.5)
+rmc_lockstep_test(adaptive_robust.cyclonedds planar2_adaptive_robust.yaml LAUNCH --dds cyclonedds)
+rmc_lockstep_test(adaptive_robust.mixed planar2_adaptive_robust.yaml
+                  LAUNCH --dds fastdds --dds-bridge cyclonedds --dds-recorder cyclonedds)
+rmc_lockstep_test(dob.fastdds planar2_dob.yaml LAUNCH --dds fastdds)
+rmc_lockstep_test(nonlinear_dob.mixed puma560_nonlinear_dob.yaml LAUNCH --dds fastdds --dds-controller cyclonedds
+                  SETS duration_s=1)
+rmc_lockstep_test(computed_torque.puma560.cyclonedds puma560_computed_torque.yaml LAUNCH --dds cyclonedds
+                  SETS duration_s=1)
+# Start order does not matter: every order reaches running, and the run is still identical.
+rmc_lockstep_test(start_order.bridge_last planar2_adaptive_slotine_li.yaml
+                  LAUNCH --dds cyclonedds --start-order trajectory,estimator,controller,bridge --start-delay 0.4
+                  SETS duration_s=1)
+rmc_lockstep_test(start_order.controller_last planar2_adaptive_slotine_li.yaml
+                  LAUNCH --dds fastdds --start-order bridge,estimator,trajectory,controller --start-delay 0.4
+                  SETS duration_s=1)
+rmc_lockstep_test(start_order.estimator_first_mixed planar2_adaptive_slotine_li.yaml
+                  LAUNCH --dds fastdds --dds-estimator cyclonedds --start-order estimator,controller,bridge,trajectory
+                  --start-delay 0.4 SETS duration_s=1)
+
+# Real-time multi-process tests (kill -9, hot standby, garbage): timing-sensitive, so they run alone.
+add_executable(rmc_test_realtime dds/realtime_test.cpp)
+target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_realtime PRIVATE ${RMC_TEST_DEFINITIONS})
+add_dependencies(rmc_test_realtime rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)

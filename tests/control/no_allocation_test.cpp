@@ -5,6 +5,7 @@
 
 #include "rmc/control/scheme.hpp"
 #include "rmc/dynamics.hpp"
+#include "rmc/sim/trajectory.hpp"
 
 #include "allocation_counter.hpp"
 
@@ -59,6 +60,40 @@ TEST(ControlNoAllocation, EverySchemeOnPandaAndPlanar2) {
       EXPECT_EQ(rmc::test::heapAllocations() - before, 0) << scheme.id << " on " << robot;
       EXPECT_TRUE(output.tau.allFinite()) << scheme.id;
     }
+  }
+}
+
+// The reference trajectories (the closed loop's and the trajectory service's set-point) evaluate without the
+// heap: every kind, limits-stretched and with a start time.
+TEST(ControlNoAllocation, TrajectoryEvaluate) {
+  const dynamics::Model model =
+      dynamics::buildModelFromUrdfFile(std::string(RMC_SOURCE_DIR) + "/config/robots/panda.urdf");
+  const Eigen::VectorXd home =
+      (Eigen::VectorXd(7) << 0, -0.785398, 0, -2.35619, 0, 1.5708, 0.785398).finished();
+  std::vector<sim::TrajectorySpec> specs(4);
+  specs[0].kind = sim::TrajectoryKind::kHold;
+  specs[0].target = home;
+  specs[1].kind = sim::TrajectoryKind::kQuintic;
+  specs[1].target = home + Eigen::VectorXd::Constant(7, 0.5);
+  specs[1].duration_s = 0.1;  // stretched
+  specs[2].kind = sim::TrajectoryKind::kSine;
+  specs[2].center = home;
+  specs[2].amplitude = Eigen::VectorXd::Constant(7, 0.1);
+  specs[2].frequency_hz = Eigen::VectorXd::Constant(7, 0.5);
+  specs[3].kind = sim::TrajectoryKind::kWaypoints;
+  specs[3].waypoints = {home + Eigen::VectorXd::Constant(7, 0.3), home - Eigen::VectorXd::Constant(7, 0.2),
+                        home};
+  specs[3].segment_durations_s = {0.5, 0.2, 1.0};
+  specs[3].dwell_s = {0.1, 0.0, 0.0};
+  for (sim::TrajectorySpec& spec : specs) {
+    spec.limits = sim::trajectoryLimits(model);
+    spec.start_time_s = 0.25;
+    const sim::Trajectory trajectory(spec, home);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(7), qd = q, qdd = q;
+    const long before = rmc::test::heapAllocations();
+    for (int k = 0; k < 4000; ++k) trajectory.evaluate(1e-3 * k, q, qd, qdd);
+    EXPECT_EQ(rmc::test::heapAllocations() - before, 0) << "kind " << static_cast<int>(spec.kind);
+    EXPECT_TRUE(q.allFinite());
   }
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -330,6 +331,219 @@ void applyOverride(YAML::Node& root, const std::string& assignment, Checker& che
   node[parts.back()] = value;
 }
 
+// The trajectory: exactly one kind (hold, quintic, sine, waypoints) plus the options shared by all kinds.
+// Targets, waypoints and the sine's extremes must be within the robot's joint limits (errors); quintic and
+// waypoint motion times that would exceed the velocity or acceleration limits are stretched (warnings).
+void readTrajectory(const YAML::Node& node,
+                    int dof,
+                    const std::vector<std::string>& joint_names,
+                    const std::optional<dyn::Model>& model,
+                    const Eigen::VectorXd& initial_q,
+                    Checker& check,
+                    TrajectorySpec& spec,
+                    std::vector<std::string>& warnings) {
+  if (!node) {
+    check.error("trajectory",
+                "required: one of hold {target}, quintic {target, duration_s}, "
+                "sine {center, amplitude, frequency_hz}, waypoints {points, durations or duration_s}");
+    return;
+  }
+  if (!check.map(
+          node, "trajectory",
+          {"hold", "quintic", "sine", "waypoints", "start_time_s", "respect_limits", "max_acceleration"})) {
+    return;
+  }
+  const std::size_t errors_before = check.errors.size();
+  auto perJoint = [&](const YAML::Node& value, const std::string& path, const Bound& bound,
+                      Eigen::VectorXd& out) {
+    if (const auto v = check.perJoint(value, path, dof, joint_names, bound)) out = *v;
+  };
+  auto required = [&](const YAML::Node& map, const std::string& path, const char* key, const Bound& bound,
+                      Eigen::VectorXd& out) {
+    if (!map[key]) {
+      check.error(child(path, key), "required (a number or one per joint)");
+    } else {
+      perJoint(map[key], child(path, key), bound, out);
+    }
+  };
+  // A position the reference must reach: an error naming the joint when it is outside the joint limits. A
+  // hold target only warns: regulation scenarios start and hold wherever they like (the simulated plant has
+  // no position limits, and e.g. panda at q = 0 has joint 4 outside its limits).
+  auto withinLimits = [&](const Eigen::VectorXd& q, const std::string& what, bool error = true) {
+    if (!model || q.size() != dof) return;  // unknown robot or already reported
+    const std::string reason = checkWithinJointLimits(*model, q, what.c_str());
+    if (reason.empty()) return;
+    if (error) {
+      check.errors.push_back(reason);
+    } else {
+      warnings.push_back(reason);
+    }
+  };
+
+  if (node["start_time_s"]) {
+    if (const auto t = check.number(node["start_time_s"], "trajectory.start_time_s", kNonNegative))
+      spec.start_time_s = *t;
+  }
+  if (const YAML::Node respect = node["respect_limits"]) {
+    bool value = true;
+    if (respect.IsScalar() && YAML::convert<bool>::decode(respect, value)) {
+      spec.respect_limits = value;
+    } else {
+      check.error("trajectory.respect_limits", "expected true or false, got " + describe(respect));
+    }
+  }
+  Eigen::VectorXd max_acceleration;  // empty: the default rule of trajectoryLimits()
+  if (node["max_acceleration"])
+    perJoint(node["max_acceleration"], "trajectory.max_acceleration", kNonNegative, max_acceleration);
+  if (model)
+    spec.limits =
+        trajectoryLimits(*model, max_acceleration.size() == dof ? max_acceleration : Eigen::VectorXd());
+
+  const int kinds = (node["hold"] ? 1 : 0) + (node["quintic"] ? 1 : 0) + (node["sine"] ? 1 : 0) +
+                    (node["waypoints"] ? 1 : 0);
+  if (kinds != 1) {
+    // (The first words are kept as they were before waypoints existed.)
+    check.error("trajectory", "expected exactly one of hold, quintic, sine, got " + std::to_string(kinds) +
+                                  " (waypoints is a kind too)");
+    return;
+  }
+  bool durations_given = false;  // waypoints: per segment (else the total duration_s)
+  if (const YAML::Node hold = node["hold"]) {
+    spec.kind = TrajectoryKind::kHold;
+    if (check.map(hold, "trajectory.hold", {"target"})) {
+      required(hold, "trajectory.hold", "target", kAnyNumber, spec.target);
+      withinLimits(spec.target, "trajectory.hold.target", false);
+    }
+  } else if (const YAML::Node quintic = node["quintic"]) {
+    spec.kind = TrajectoryKind::kQuintic;
+    if (check.map(quintic, "trajectory.quintic", {"target", "duration_s"})) {
+      required(quintic, "trajectory.quintic", "target", kAnyNumber, spec.target);
+      withinLimits(spec.target, "trajectory.quintic.target");
+      if (!quintic["duration_s"]) {
+        check.error("trajectory.quintic.duration_s", "required: the motion time in seconds (a number > 0)");
+      } else if (const auto d =
+                     check.number(quintic["duration_s"], "trajectory.quintic.duration_s", kPositive)) {
+        spec.duration_s = *d;
+      }
+    }
+  } else if (const YAML::Node sine = node["sine"]) {
+    spec.kind = TrajectoryKind::kSine;
+    if (check.map(sine, "trajectory.sine", {"center", "amplitude", "frequency_hz"})) {
+      required(sine, "trajectory.sine", "center", kAnyNumber, spec.center);
+      required(sine, "trajectory.sine", "amplitude", kAnyNumber, spec.amplitude);
+      required(sine, "trajectory.sine", "frequency_hz", kNonNegative, spec.frequency_hz);
+      if (spec.center.size() == dof && spec.amplitude.size() == dof) {
+        withinLimits(spec.center + spec.amplitude.cwiseAbs(), "trajectory.sine (center + |amplitude|)");
+        withinLimits(spec.center - spec.amplitude.cwiseAbs(), "trajectory.sine (center - |amplitude|)");
+      }
+    }
+  } else if (const YAML::Node waypoints = node["waypoints"]) {
+    spec.kind = TrajectoryKind::kWaypoints;
+    const std::string path = "trajectory.waypoints";
+    if (check.map(waypoints, path, {"points", "durations", "duration_s", "dwell_s"})) {
+      const YAML::Node points = waypoints["points"];
+      const std::string points_path = child(path, "points");
+      if (!points) {
+        check.error(points_path,
+                    "required: the positions visited after plant.initial_q, a list of waypoints "
+                    "(each a number or a list of one number per joint)");
+      } else if (!points.IsSequence() || points.size() == 0) {
+        check.error(points_path,
+                    "expected a list of waypoints (each a number or a list of one number per joint), "
+                    "got " +
+                        describe(points));
+      } else {
+        for (std::size_t k = 0; k < points.size(); ++k) {
+          const std::string what = element(points_path, k);
+          if (const auto q = check.perJoint(points[k], what, dof, joint_names, kAnyNumber)) {
+            spec.waypoints.push_back(*q);
+            withinLimits(*q, what);
+          }
+        }
+      }
+      // Per-segment or per-waypoint lists must have one entry per waypoint (when the points are readable).
+      const std::size_t segments = points && points.IsSequence() ? points.size() : 0;
+      auto perWaypoint = [&](const YAML::Node& value, const std::string& key_path, const Bound& bound,
+                             const std::string& what,
+                             bool scalar_allowed) -> std::optional<std::vector<double>> {
+        const std::string expected =
+            std::string("expected ") + (scalar_allowed ? "a number" + bound.text() + " or " : "") +
+            "a list of " + (segments > 0 ? std::to_string(segments) : std::string("n")) + " numbers" +
+            bound.text() + " (" + what + ")";
+        if (scalar_allowed && value.IsScalar()) {
+          if (const auto v = check.number(value, key_path, bound)) return std::vector<double>{*v};
+          return std::nullopt;
+        }
+        if (!value.IsSequence() || (segments > 0 && value.size() != segments)) {
+          check.error(key_path, expected + ", got " + describe(value));
+          return std::nullopt;
+        }
+        const std::optional<Eigen::VectorXd> v = check.numbers(value, key_path, value.size(), bound);
+        if (!v) return std::nullopt;
+        return std::vector<double>(v->data(), v->data() + v->size());
+      };
+      const YAML::Node durations = waypoints["durations"], total = waypoints["duration_s"];
+      if (durations && total) {
+        check.error(path, "give durations (one per segment) or duration_s (the total), not both");
+      } else if (!durations && !total) {
+        check.error(
+            child(path, "durations"),
+            "required: one motion time per segment in seconds, the segment k ending at points[k] "
+            "(or duration_s: the total motion time, split by each segment's largest joint displacement)");
+      } else if (durations) {
+        durations_given = true;
+        if (const auto d = perWaypoint(durations, child(path, "durations"), kPositive,
+                                       "one per segment; segment k ends at points[k]", false)) {
+          spec.segment_durations_s = *d;
+        }
+      } else if (const auto d = check.number(total, child(path, "duration_s"), kPositive)) {
+        spec.duration_s = *d;
+      }
+      if (const YAML::Node dwell = waypoints["dwell_s"]) {
+        if (const auto d = perWaypoint(dwell, child(path, "dwell_s"), kNonNegative, "one per waypoint", true))
+          spec.dwell_s = *d;
+      }
+    }
+  }
+
+  // Build the trajectory once to report the stretched motion times (makeTrajectory() builds the same).
+  if (check.errors.size() != errors_before || !model || initial_q.size() != dof) return;
+  try {
+    const Trajectory trajectory(spec, initial_q);
+    for (const TimeScaling& scaling : trajectory.timeScaling()) {
+      std::string key = "trajectory.quintic.duration_s";
+      if (spec.kind == TrajectoryKind::kWaypoints) {
+        const std::string segment = std::to_string(scaling.segment);
+        key = durations_given
+                  ? "trajectory.waypoints.durations[" + segment + "]"
+                  : "trajectory.waypoints.duration_s (segment " + segment + ", to points[" + segment + "])";
+      }
+      warnings.push_back(key + ": " + scaling.message);
+    }
+  } catch (const std::exception& e) {
+    check.error("trajectory", e.what());
+    return;
+  }
+  // Sines are excitation signals and are never rescaled: say so when one exceeds the limits.
+  if (spec.kind == TrajectoryKind::kSine && spec.respect_limits) {
+    for (int i = 0; i < dof; ++i) {
+      const double omega = 2.0 * std::numbers::pi * spec.frequency_hz[i];
+      const double velocity = std::abs(spec.amplitude[i]) * omega, acceleration = velocity * omega;
+      const double velocity_limit = spec.limits.velocity[i], acceleration_limit = spec.limits.acceleration[i];
+      std::ostringstream out;
+      if (velocity > velocity_limit)
+        out << " " << velocity << " rad/s (limit " << velocity_limit << " rad/s)";
+      if (acceleration > acceleration_limit)
+        out << (velocity > velocity_limit ? " and" : "") << " " << acceleration << " rad/s^2 (limit "
+            << acceleration_limit << " rad/s^2)";
+      if (!out.str().empty()) {
+        warnings.push_back("trajectory.sine: joint " + joint_names[static_cast<std::size_t>(i)] +
+                           " peaks at" + out.str() + "; sine trajectories are not rescaled");
+      }
+    }
+  }
+}
+
 Scenario loadFromNode(YAML::Node root,
                       const std::string& base_directory,
                       const ScenarioOptions& options,
@@ -461,49 +675,8 @@ Scenario loadFromNode(YAML::Node root,
     }
   }
 
-  // The trajectory: exactly one of hold, quintic, sine.
-  if (!root["trajectory"]) {
-    check.error("trajectory",
-                "required: one of hold {target}, quintic {target, duration_s}, "
-                "sine {center, amplitude, frequency_hz}");
-  } else if (check.map(root["trajectory"], "trajectory", {"hold", "quintic", "sine"})) {
-    const YAML::Node t = root["trajectory"];
-    const int kinds = (t["hold"] ? 1 : 0) + (t["quintic"] ? 1 : 0) + (t["sine"] ? 1 : 0);
-    TrajectorySpec& spec = s.trajectory;
-    auto required = [&](const YAML::Node& map, const std::string& path, const char* key, const Bound& bound,
-                        Eigen::VectorXd& out) {
-      if (!map[key]) {
-        check.error(child(path, key), "required (a number or one per joint)");
-      } else {
-        perJoint(map[key], child(path, key), bound, out);
-      }
-    };
-    if (kinds != 1) {
-      check.error("trajectory", "expected exactly one of hold, quintic, sine, got " + std::to_string(kinds));
-    } else if (const YAML::Node hold = t["hold"]) {
-      spec.kind = TrajectoryKind::kHold;
-      if (check.map(hold, "trajectory.hold", {"target"}))
-        required(hold, "trajectory.hold", "target", kAnyNumber, spec.target);
-    } else if (const YAML::Node quintic = t["quintic"]) {
-      spec.kind = TrajectoryKind::kQuintic;
-      if (check.map(quintic, "trajectory.quintic", {"target", "duration_s"})) {
-        required(quintic, "trajectory.quintic", "target", kAnyNumber, spec.target);
-        if (!quintic["duration_s"]) {
-          check.error("trajectory.quintic.duration_s", "required: the motion time in seconds (a number > 0)");
-        } else if (const auto d =
-                       check.number(quintic["duration_s"], "trajectory.quintic.duration_s", kPositive)) {
-          spec.duration_s = *d;
-        }
-      }
-    } else if (const YAML::Node sine = t["sine"]) {
-      spec.kind = TrajectoryKind::kSine;
-      if (check.map(sine, "trajectory.sine", {"center", "amplitude", "frequency_hz"})) {
-        required(sine, "trajectory.sine", "center", kAnyNumber, spec.center);
-        required(sine, "trajectory.sine", "amplitude", kAnyNumber, spec.amplitude);
-        required(sine, "trajectory.sine", "frequency_hz", kNonNegative, spec.frequency_hz);
-      }
-    }
-  }
+  readTrajectory(root["trajectory"], dof, joint_names, controller_model, s.initial_q, check, s.trajectory,
+                 s.warnings);
 
   // The controller: a scheme id and that scheme's gains.
   if (!root["controller"]) {

@@ -1,0 +1,31 @@
+# Deployment config of the rmc services (--config config/rmc.yaml). Every key is optional; the values below
+# are the built-in defaults. Precedence: command-line flag > environment (RMC_DDS, RMC_DDS_DOMAIN,
+# RMC_DDS_LOOPBACK) > this file > default. Unknown keys are errors (named with their path).
+transport:
+  dds: fastdds                   # fastdds | cyclonedds | inprocess (--dds; per service in rmc launch: --dds-bridge ...)
+  domain: 0                      # DDS domain id 0..232 (--domain)
+  loopback_only: false           # 127.0.0.1 only (--loopback); all services on one host
+  fastdds_shared_memory: true    # Fast DDS shared-memory transport + data sharing; false = UDP only (visible to tshark)
+  estimate_deadline_periods: 10  # the estimate is stale after N control periods -> controller DEGRADED (nominal model)
+  lockstep_step_timeout_s: 10    # lockstep: a step that does not complete in this time ends the run with an error
+  qos:                           # per-topic overrides of the QoS table (docs/transport-design.md (c)), e.g.
+    torque_command:              # reliability, durability, history, depth, max_samples, deadline_ms,
+      deadline_ms: 2             # liveliness_ms, watchdog_ms, ownership, max_blocking_ms
+bridge:
+  driver: sim                    # driver plugin: a name (build/lib/librmc_driver_NAME.so) or a path (--driver)
+  supervisor:
+    command_timeout_ms: 10       # no valid command this long in ACTIVE -> STOPPING (default 10 periods)
+    max_torque_rate: 5000        # [N m/s] per joint, real time (lockstep: off); 0 = off
+    stop_deceleration: 10        # [rad/s^2] per joint (scalar or list) during STOPPING
+    stop_gain: 50                # [1/s] STOPPING: a = -clamp(stop_gain qd, stop_deceleration)
+    stop_velocity_tolerance: 0.001   # [rad/s] STOPPING -> HOLD below this (or after the stop time budget)
+    hold_kp: 400                 # [1/s^2] HOLD stiffness, scaled by M_ii
+    hold_kd: 40                  # [1/s] HOLD damping, scaled by M_ii
+    fallback_effort: 1000        # [N m] limit of joints whose URDF has no effort limit (effort="0")
+    check_position_limits: true
+    position_limit_margin: 0     # [rad]
+    check_velocity_limits: true
+    velocity_limit_factor: 1.0
+    auto_enable: true            # HOLD -> ACTIVE on the first valid command (false: needs an enable request)
+controller:
+  strength: 100                  # ownership strength of torque_command (--strength); hot standby: lower

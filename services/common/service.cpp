@@ -1,0 +1,333 @@
+#include "service.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace rmc::services {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void onStopSignal(int) { g_stop.store(true); }
+
+std::uint64_t fnv1a(std::string_view text, std::uint64_t hash = 1469598103934665603ull) {
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+bool envFlag(const char* name, bool& out) {
+  const char* value = std::getenv(name);
+  if (!value || !*value) return false;
+  out = std::string(value) != "0" && std::string(value) != "false";
+  return true;
+}
+
+}  // namespace
+
+void addCommonOptions(CLI::App& app, CommonOptions& o) {
+  app.add_option("scenario", o.scenario, "Scenario file (robot, plant, trajectory, controller, estimator)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", o.sets, "Override a scenario key: key.path=value (repeatable)");
+  app.add_option("--config", o.config, "Deployment config file (transport, QoS, per-service sections)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, fastdds)");
+  app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)");
+  app.add_flag("--lockstep", o.lockstep, "Lockstep mode: deterministic, reliable topics, faster than real time");
+  app.add_flag("--realtime", o.realtime, "Real-time mode (default): the bridge clocks the loop at rate_hz");
+  app.add_flag("--loopback", o.loopback, "Use the loopback interface only (tests; env RMC_DDS_LOOPBACK=1)");
+  app.add_flag("--with-recorder", o.with_recorder, "Lockstep: wait for a recorder (rmc launch) before step 0");
+  app.add_option("--name", o.name, "Instance name (status, controller id); default: the role");
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s");
+}
+
+const char* roleName(std::uint8_t role) { return tr::role::name(role); }
+
+std::uint8_t transportKind(std::string_view backend) {
+  if (backend == "fastdds") return tr::transport_kind::kFastDds;
+  if (backend == "cyclonedds") return tr::transport_kind::kCycloneDds;
+  return tr::transport_kind::kInProcess;
+}
+
+std::string hostName() {
+  char buffer[256] = {};
+  if (gethostname(buffer, sizeof buffer - 1) != 0) return "unknown";
+  return buffer;
+}
+
+ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
+                              const SectionValidator& validate_section) {
+  ServiceSetup setup;
+  setup.role = role;
+  setup.instance = options.name.empty() ? roleName(role) : options.name;
+  std::vector<std::string> errors;
+  if (std::string e = tr::checkName("--name", setup.instance); !e.empty()) errors.push_back(e);
+  if (options.lockstep && options.realtime) errors.push_back("--lockstep and --realtime: choose one");
+  setup.mode = options.lockstep ? tr::Mode::kLockstep : tr::Mode::kRealTime;
+  setup.with_recorder = options.with_recorder;
+
+  try {
+    setup.scenario = rmc::sim::loadScenarioFile(options.scenario, rmc::sim::ScenarioOptions{options.sets, {}});
+  } catch (const rmc::sim::ScenarioError& e) {
+    for (const std::string& line : e.errors()) errors.push_back(options.scenario + ": " + line);
+  } catch (const std::exception& e) {
+    errors.push_back(options.scenario + ": " + e.what());
+  }
+
+  setup.config = YAML::Node(YAML::NodeType::Map);
+  if (!options.config.empty()) {
+    try {
+      setup.config = YAML::LoadFile(options.config);
+      if (setup.config.IsNull()) setup.config = YAML::Node(YAML::NodeType::Map);
+      if (!setup.config.IsMap()) errors.push_back(options.config + ": expected a map at the top level");
+    } catch (const YAML::Exception& e) {
+      errors.push_back(options.config + ": " + e.what());
+    }
+  }
+  const std::string config_name = options.config.empty() ? "config" : options.config;
+  setup.config_name = config_name;
+  YAML::Node transport = setup.config.IsMap() ? setup.config["transport"] : YAML::Node();
+  if (setup.config.IsMap()) {
+    for (const auto& entry : setup.config) {
+      const std::string key = entry.first.as<std::string>();
+      if (key != "transport" && key != "bridge" && key != "controller" && key != "estimator" && key != "trajectory" &&
+          key != "launch")
+        errors.push_back(config_name + ": " + key +
+                         ": unknown section, expected transport, bridge, controller, estimator, trajectory or launch");
+    }
+    setup.section = setup.config[roleName(role)];
+  }
+
+  // transport: dds, domain, loopback_only, fastdds_shared_memory, estimate_deadline_periods,
+  // lockstep_step_timeout_s, qos
+  std::string backend = "fastdds";
+  int domain = 0;
+  bool loopback = false, shared_memory = true;
+  auto where = [&](const std::string& key) { return config_name + ": transport." + key; };
+  if (transport && transport.IsMap()) {
+    for (const auto& entry : transport) {
+      const std::string key = entry.first.as<std::string>();
+      const YAML::Node value = entry.second;
+      try {
+        if (key == "dds") backend = value.as<std::string>();
+        else if (key == "domain") domain = value.as<int>();
+        else if (key == "loopback_only") loopback = value.as<bool>();
+        else if (key == "fastdds_shared_memory") shared_memory = value.as<bool>();
+        else if (key == "estimate_deadline_periods") {
+          setup.qos_settings.estimate_deadline_periods = value.as<int>();
+          if (setup.qos_settings.estimate_deadline_periods < 1) errors.push_back(where(key) + ": expected an integer >= 1");
+        } else if (key == "lockstep_step_timeout_s") {
+          setup.qos_settings.lockstep_step_timeout_s = value.as<double>();
+          if (!(setup.qos_settings.lockstep_step_timeout_s > 0)) errors.push_back(where(key) + ": expected a number > 0");
+        } else if (key != "qos")
+          errors.push_back(where(key) + ": unknown key, expected dds, domain, loopback_only, fastdds_shared_memory, "
+                                        "estimate_deadline_periods, lockstep_step_timeout_s or qos");
+      } catch (const YAML::Exception&) {
+        errors.push_back(where(key) + ": wrong type (\"" + (value.IsScalar() ? value.Scalar() : "a map or list") + "\")");
+      }
+    }
+  } else if (transport) {
+    errors.push_back(where("") + ": expected a map");
+  }
+  if (const char* env = std::getenv("RMC_DDS"); env && *env) backend = env;
+  if (const char* env = std::getenv("RMC_DDS_DOMAIN"); env && *env) domain = std::atoi(env);
+  envFlag("RMC_DDS_LOOPBACK", loopback);
+  if (!options.dds.empty()) backend = options.dds;
+  if (options.domain >= 0) domain = options.domain;
+  if (options.loopback) loopback = true;
+  bool valid_backend = false;
+  std::string names;
+  for (const std::string& b : tr::availableBackends()) {
+    valid_backend |= b == backend;
+    names += (names.empty() ? "" : ", ") + b;
+  }
+  if (!valid_backend) errors.push_back("--dds: unknown transport \"" + backend + "\", expected one of " + names);
+  if (domain < 0 || domain > 232) errors.push_back("--domain: expected 0..232, got " + std::to_string(domain));
+
+  if (errors.empty()) {
+    setup.robot = setup.scenario.controller_model.robot_name;
+    if (std::string e = tr::checkName("robot name (URDF <robot name>)", setup.robot); !e.empty()) errors.push_back(e);
+    if (setup.scenario.controller_model.dof() > static_cast<int>(tr::kMaxDof))
+      errors.push_back(options.scenario + ": robot: " + std::to_string(setup.scenario.controller_model.dof()) +
+                       " joints, the DDS messages carry at most " + std::to_string(tr::kMaxDof));
+    setup.period_s = 1.0 / setup.scenario.rate_hz;
+    setup.steps = setup.scenario.steps();
+    if (options.duration_s >= 0) setup.steps = std::lround(options.duration_s * setup.scenario.rate_hz);
+    setup.qos_settings.period_s = setup.period_s;
+    setup.qos = tr::qosTable(setup.mode, setup.qos_settings);
+    if (transport && transport.IsMap() && transport["qos"])
+      tr::applyQosOverrides(setup.qos, transport["qos"], config_name + ": transport.qos", errors);
+  }
+  if (validate_section && setup.scenario.scheme) validate_section(setup, errors);
+  if (!errors.empty()) {
+    std::string text;
+    for (const std::string& e : errors) text += (text.empty() ? "" : "\n") + e;
+    throw std::runtime_error(text);
+  }
+
+  setup.participant.backend = backend;
+  setup.participant.domain_id = domain;
+  setup.participant.name = "rmc/" + setup.robot + "/" + setup.instance;
+  setup.participant.loopback_only = loopback;
+  setup.participant.fastdds_shared_memory = shared_memory;
+
+  std::uint64_t hash = fnv1a(readFile(options.scenario));
+  for (const std::string& s : options.sets) hash = fnv1a(s, fnv1a("\n", hash));
+  if (options.duration_s >= 0) hash = fnv1a(std::to_string(setup.steps), hash);
+  setup.config_hash = hash;
+  return setup;
+}
+
+std::shared_ptr<spdlog::logger> makeLogger(const std::string& instance, const std::string& level) {
+  auto logger = spdlog::stderr_color_mt(instance);
+  logger->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
+  logger->set_level(spdlog::level::from_str(level));
+  spdlog::set_default_logger(logger);
+  return logger;
+}
+
+void installSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = onStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+bool stopRequested() { return g_stop.load(std::memory_order_relaxed); }
+void requestStop() { g_stop.store(true); }
+
+StatusReporter::StatusReporter(tr::Participant& participant, const ServiceSetup& setup)
+    : publisher_(participant, setup.robot, [&] {
+        tr::QosProfile q = setup.qos[tr::TopicId::kStatus];
+        q.depth = 1;   // writers keep their newest status only (late joiners get exactly that)
+        return q;
+      }()) {
+  status_.robot.assign(setup.robot);
+  status_.service.assign(setup.instance);
+  status_.role = setup.role;
+  status_.state = tr::service_state::kStarting;
+  status_.transport = transportKind(participant.backend());
+  status_.pid = static_cast<std::uint32_t>(getpid());
+  status_.host.assignTruncated(hostName());
+  status_.last_step = -1;
+  status_.config_hash = setup.config_hash;
+}
+
+void StatusReporter::setState(std::uint8_t state, std::string_view detail) {
+  const bool changed = state != status_.state || detail != status_.detail.view();
+  status_.state = state;
+  status_.detail.assignTruncated(detail);
+  if (changed) {
+    spdlog::info("status {}: {}", tr::service_state::name(state), detail);
+    publish(true);
+  }
+}
+
+void StatusReporter::countRejected(std::string_view why) {
+  ++status_.samples_rejected;
+  status_.last_error.assignTruncated(why);
+}
+
+void StatusReporter::publish(bool force) {
+  const std::int64_t now = tr::monotonicNs();
+  if (!force && now - last_publish_ns_ < 1'000'000'000) return;
+  last_publish_ns_ = now;
+  status_.stamp_ns = tr::wallClockNs();
+  publisher_.write(status_);
+}
+
+void StatusReporter::flush() { publisher_.waitForAcknowledgments(std::chrono::milliseconds(500)); }
+
+StatusBoard::StatusBoard(tr::Participant& participant, const std::string& robot, const tr::QosProfile& qos)
+    : subscriber_(participant, robot, qos) {
+  statuses_.reserve(32);
+}
+
+void StatusBoard::poll() {
+  while (subscriber_.take(scratch_)) {
+    bool found = false;
+    for (tr::ServiceStatus& s : statuses_) {
+      if (s.service == scratch_.service) {
+        s = scratch_;
+        found = true;
+      }
+    }
+    if (!found) statuses_.push_back(scratch_);
+  }
+}
+
+const tr::ServiceStatus* StatusBoard::find(std::string_view service) const {
+  for (const tr::ServiceStatus& s : statuses_)
+    if (s.service.view() == service) return &s;
+  return nullptr;
+}
+
+SafetyEventWriter::SafetyEventWriter(tr::Participant& participant, const ServiceSetup& setup)
+    : publisher_(participant, setup.robot, setup.qos[tr::TopicId::kSafetyEvent]),
+      robot_(setup.robot),
+      source_(setup.instance) {}
+
+bool SafetyEventWriter::write(tr::SafetyEvent& event) {
+  event.robot.assign(robot_);
+  event.source.assign(source_);
+  event.event_id = next_id_++;
+  event.stamp_ns = tr::wallClockNs();
+  return publisher_.write(event);
+}
+
+void copyEstimate(const tr::Estimate& in, rmc::control::Estimate& out) {
+  out.step = static_cast<long>(in.step);
+  in.phi_hat.copyTo(out.phi_hat);
+  in.delta_hat.copyTo(out.delta_hat);
+  out.epsilon = in.epsilon;
+  in.d_hat.copyTo(out.d_hat);
+}
+
+void fillEstimate(const rmc::control::Estimate& in, tr::Estimate& out) {
+  out.step = in.step;
+  out.phi_hat.assign(in.phi_hat);
+  out.delta_hat.assign(in.delta_hat);
+  out.epsilon = in.epsilon;
+  out.d_hat.assign(in.d_hat);
+}
+
+void armShutdownWatchdog(double seconds, int code) {
+  std::thread([seconds, code] {
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    std::fprintf(stderr, "shutdown: the transport teardown took longer than %.1f s; exiting without it\n", seconds);
+    std::_Exit(code);
+  }).detach();
+}
+
+void sleepUntilNs(std::int64_t deadline_ns) {
+  timespec ts{};
+  ts.tv_sec = deadline_ns / 1'000'000'000;
+  ts.tv_nsec = deadline_ns % 1'000'000'000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    if (stopRequested()) return;
+  }
+}
+
+}  // namespace rmc::services

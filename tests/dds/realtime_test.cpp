@@ -1,0 +1,369 @@
+// Real-time multi-process tests: the services run as separate processes over real DDS participants; this
+// test process watches the topics (and writes garbage) with a participant of its own.
+//   - kill -9 of the controller: controlled stop within the documented bound, velocities to zero, HOLD;
+//     restart: ACTIVE again without a torque jump.
+//   - hot standby: kill -9 of the strong controller: the bridge follows the standby without a stop.
+//   - garbage on torque_command and joint_state: rejected, counted; nothing non-finite or out of limits
+//     reaches the driver (joint_state.tau_measured is what the driver applied).
+// Times are counted in bridge steps (1 ms), which the shared 2-core CI machine disturbs less than wall time.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rmc/transport/qos.hpp"
+#include "rmc/transport/transport.hpp"
+
+namespace {
+
+namespace tr = rmc::transport;
+using namespace std::chrono_literals;
+
+const std::string kBin = std::string(RMC_BINARY_DIR) + "/bin/";
+const std::string kScenario = std::string(RMC_SOURCE_DIR) + "/config/scenarios/panda_adaptive_slotine_li.yaml";
+// panda URDF effort limits [N m]
+const double kEffort[7] = {87, 87, 87, 87, 12, 12, 12};
+
+class Process {
+ public:
+  Process() = default;
+  Process(const std::string& service, std::vector<std::string> args) : name_(service) {
+    args.insert(args.begin(), kBin + "rmc-" + service);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    static int started = 0;
+    const std::string log = "/tmp/rmc-realtime-test-" + std::to_string(getpid()) + "-" + std::to_string(++started) +
+                            "-" + service + ".log";
+    pid_ = fork();
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (FILE* f = std::fopen(log.c_str(), "w")) {
+        dup2(fileno(f), STDERR_FILENO);
+        dup2(fileno(f), STDOUT_FILENO);
+      }
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  Process(Process&& o) noexcept : name_(std::move(o.name_)), pid_(o.pid_) { o.pid_ = -1; }
+  Process& operator=(Process&& o) noexcept {
+    stop();
+    name_ = std::move(o.name_);
+    pid_ = o.pid_;
+    o.pid_ = -1;
+    return *this;
+  }
+  ~Process() { stop(); }
+  void kill9() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+      pid_ = -1;
+    }
+  }
+  bool alive() const { return pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == 0; }
+  // SIGTERM and wait (bounded); the exit code (-1 if it had to be killed).
+  int stop() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    for (int i = 0; i < 500; ++i) {
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    kill9();
+    return -1;
+  }
+
+ private:
+  std::string name_;
+  pid_t pid_ = -1;
+};
+
+std::vector<std::string> serviceArgs(const std::string& dds, int domain, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {kScenario, "--realtime", "--dds", dds, "--domain", std::to_string(domain),
+                                   "--loopback", "--duration", "40", "--log-level", "info"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+// The test's own view of the topics.
+class Observer {
+ public:
+  Observer(const std::string& dds, int domain)
+      : participant_(tr::makeParticipant(options(dds, domain))),
+        states_(*participant_, "panda", deepBestEffort(tr::TopicId::kJointState)),
+        events_(*participant_, "panda", tr::qosFor(tr::TopicId::kSafetyEvent, tr::Mode::kRealTime)),
+        statuses_(*participant_, "panda", tr::qosFor(tr::TopicId::kStatus, tr::Mode::kRealTime)) {}
+
+  static tr::ParticipantOptions options(const std::string& dds, int domain) {
+    tr::ParticipantOptions o;
+    o.backend = dds;
+    o.domain_id = domain;
+    o.name = "test-observer";
+    o.loopback_only = true;
+    o.fastdds_shared_memory = std::getenv("RMC_TEST_OBSERVER_SHM") != nullptr;
+    return o;
+  }
+  static tr::QosProfile deepBestEffort(tr::TopicId topic) {
+    tr::QosProfile q = tr::qosFor(topic, tr::Mode::kRealTime);
+    q.depth = 8192;
+    q.deadline = tr::Nanoseconds(0);
+    return q;
+  }
+
+  // Takes every new sample; states are appended to `history`.
+  void poll() {
+    while (states_.take(state_)) history.push_back(state_);
+    while (events_.take(event_)) safety_events.push_back(event_);
+    while (statuses_.take(status_)) {
+      bool found = false;
+      for (auto& s : statuses)
+        if (s.service == status_.service) s = status_, found = true;
+      if (!found) statuses.push_back(status_);
+    }
+  }
+  // Polls until `condition` holds or `timeout` passes.
+  bool waitFor(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      poll();
+      if (condition()) return true;
+      std::this_thread::sleep_for(2ms);
+    }
+    poll();
+    return condition();
+  }
+  bool activeFor(std::size_t steps) const {
+    if (history.size() < steps) return false;
+    for (std::size_t i = history.size() - steps; i < history.size(); ++i)
+      if (history[i].supervisor_state != tr::supervisor::kActive) return false;
+    return true;
+  }
+  const tr::ServiceStatus* status(std::string_view service) const {
+    for (const auto& s : statuses)
+      if (s.service.view() == service) return &s;
+    return nullptr;
+  }
+  // Nothing non-finite or out of limits was ever applied.
+  void expectEveryAppliedTorqueSafe() const {
+    for (const tr::JointState& s : history) {
+      ASSERT_EQ(s.tau_measured.size(), 7u);
+      for (std::size_t i = 0; i < 7; ++i) {
+        ASSERT_TRUE(std::isfinite(s.tau_measured[i])) << "step " << s.step << " joint " << i;
+        ASSERT_LE(std::abs(s.tau_measured[i]), kEffort[i] * (1 + 1e-12)) << "step " << s.step << " joint " << i;
+      }
+    }
+  }
+
+  std::unique_ptr<tr::Participant> participant_;
+  tr::Subscriber<tr::TopicId::kJointState> states_;
+  tr::Subscriber<tr::TopicId::kSafetyEvent> events_;
+  tr::Subscriber<tr::TopicId::kStatus> statuses_;
+  tr::JointState state_;
+  tr::SafetyEvent event_;
+  tr::ServiceStatus status_;
+  std::vector<tr::JointState> history;
+  std::vector<tr::SafetyEvent> safety_events;
+  std::vector<tr::ServiceStatus> statuses;
+};
+
+struct Vendor {
+  const char* name;
+  int domain_offset;
+};
+
+class RealTime : public ::testing::TestWithParam<Vendor> {
+ protected:
+  std::string dds() const { return GetParam().name; }
+  int domain(int base) const { return base + GetParam().domain_offset; }
+};
+
+// Steps between two joint_state samples' first occurrence of a condition.
+std::int64_t firstStep(const std::vector<tr::JointState>& history, std::size_t from,
+                       const std::function<bool(const tr::JointState&)>& condition) {
+  for (std::size_t i = from; i < history.size(); ++i)
+    if (condition(history[i])) return history[i].step;
+  return -1;
+}
+
+TEST_P(RealTime, KillControllerStopsWithinBoundAndRestartResumesWithoutJump) {
+  const int d = domain(134);
+  Observer observer(dds(), d);
+  Process bridge("bridge", serviceArgs(dds(), d));
+  Process trajectory("trajectory", serviceArgs(dds(), d));
+  Process estimator("estimator", serviceArgs(dds(), d));
+  Process controller("controller", serviceArgs(dds(), d));
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(500); }, 30s)) << "never ACTIVE for 0.5 s";
+
+  const std::size_t before_kill = observer.history.size();
+  const std::int64_t kill_step = observer.history.back().step;
+  double speed = 0;
+  for (std::size_t i = 0; i < 7; ++i) speed = std::max(speed, std::abs(observer.history.back().qd[i]));
+  controller.kill9();
+  // Stop bound (README): command timeout 10 T + one cycle + the deceleration time max|qd| / a_stop (10 rad/s^2)
+  // + 5 / stop_gain (100 ms). The slack (50 steps) covers the delay of this observer's own view and scheduling
+  // on 2 shared cores.
+  const double stop_bound_steps = 11 + 1000.0 * speed / 10.0 + 100 + 50;
+  ASSERT_TRUE(observer.waitFor(
+      [&] { return firstStep(observer.history, before_kill, [](auto& s) { return s.supervisor_state == tr::supervisor::kHold; }) >= 0; },
+      15s))
+      << "no HOLD after the controller was killed";
+  const std::int64_t stopping_step = firstStep(observer.history, before_kill,
+                                               [](auto& s) { return s.supervisor_state == tr::supervisor::kStopping; });
+  const std::int64_t hold_step = firstStep(observer.history, before_kill,
+                                           [](auto& s) { return s.supervisor_state == tr::supervisor::kHold; });
+  ASSERT_GE(stopping_step, 0);
+  EXPECT_LE(stopping_step - kill_step, 11 + 50) << "STOPPING too late after kill -9 (steps)";
+  EXPECT_LE(hold_step - kill_step, stop_bound_steps) << "controlled stop took too long (steps); max |qd| was " << speed;
+  bool deadline_event = false;
+  for (const auto& e : observer.safety_events)
+    deadline_event |= e.to_state == tr::supervisor::kStopping &&
+                      (e.reason == tr::reason::kCommandDeadlineMissed || e.reason == tr::reason::kControllerLivelinessLost);
+  EXPECT_TRUE(deadline_event) << "no safety_event naming the missing command stream";
+  // At rest in HOLD (its position loop settles in ~0.3 s; the payload is unknown to the bridge's model).
+  observer.waitFor([] { return false; }, 1000ms);
+  for (std::size_t i = 0; i < 7; ++i) EXPECT_LT(std::abs(observer.history.back().qd[i]), 0.02) << "joint " << i;
+  EXPECT_EQ(observer.history.back().supervisor_state, tr::supervisor::kHold);
+
+  // Restart: ACTIVE again; torque changes at most by the rate limit (5 N m per step) plus rounding.
+  const std::size_t before_restart = observer.history.size();
+  controller = Process("controller", serviceArgs(dds(), d));
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(300); }, 30s)) << "did not resume after the restart";
+  double largest_step_change = 0;
+  for (std::size_t i = before_restart + 1; i < observer.history.size(); ++i) {
+    if (observer.history[i].step != observer.history[i - 1].step + 1) continue;
+    for (std::size_t j = 0; j < 7; ++j)
+      largest_step_change = std::max(largest_step_change, std::abs(observer.history[i].tau_measured[j] -
+                                                                   observer.history[i - 1].tau_measured[j]));
+  }
+  EXPECT_LE(largest_step_change, 5.0 + 1e-9) << "torque jump on resume [N m per step]";
+  std::printf("[ measured ] %s: kill at step %lld, STOPPING +%lld steps, HOLD +%lld steps (bound %.0f), max |qd| %.3f "
+              "rad/s, largest torque change after restart %.3f N m/step\n",
+              dds().c_str(), static_cast<long long>(kill_step), static_cast<long long>(stopping_step - kill_step),
+              static_cast<long long>(hold_step - kill_step), stop_bound_steps, speed, largest_step_change);
+  observer.expectEveryAppliedTorqueSafe();
+  EXPECT_TRUE(bridge.alive());
+  EXPECT_EQ(controller.stop(), 0);
+  EXPECT_EQ(estimator.stop(), 0);
+  EXPECT_EQ(trajectory.stop(), 0);
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+TEST_P(RealTime, HotStandbyTakesOverWithoutAStop) {
+  const int d = domain(136);
+  Observer observer(dds(), d);
+  Process bridge("bridge", serviceArgs(dds(), d));
+  Process trajectory("trajectory", serviceArgs(dds(), d));
+  Process estimator("estimator", serviceArgs(dds(), d));
+  Process primary("controller", serviceArgs(dds(), d, {"--name", "controller-a", "--strength", "100"}));
+  Process standby("controller", serviceArgs(dds(), d, {"--name", "controller-b", "--strength", "50"}));
+  ASSERT_TRUE(observer.waitFor([&] {
+    const auto* b = observer.status("controller-b");
+    return observer.activeFor(500) && b && b->state == tr::service_state::kRunning;
+  }, 30s));
+  const std::size_t events_before = observer.safety_events.size();
+  const std::size_t before_kill = observer.history.size();
+  primary.kill9();
+  observer.waitFor([] { return false; }, 1500ms);
+  for (std::size_t i = events_before; i < observer.safety_events.size(); ++i)
+    EXPECT_NE(observer.safety_events[i].to_state, tr::supervisor::kStopping)
+        << "stop during failover: " << observer.safety_events[i].detail.c_str();
+  for (std::size_t i = before_kill; i < observer.history.size(); ++i)
+    ASSERT_EQ(observer.history[i].supervisor_state, tr::supervisor::kActive) << "step " << observer.history[i].step;
+  ASSERT_GT(observer.history.size(), before_kill + 500) << "joint_state stopped";
+  observer.expectEveryAppliedTorqueSafe();
+  EXPECT_TRUE(standby.alive());
+  EXPECT_EQ(standby.stop(), 0);
+  estimator.stop();
+  trajectory.stop();
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
+  const int d = domain(138);
+  Observer observer(dds(), d);
+  Process bridge("bridge", serviceArgs(dds(), d));
+  Process trajectory("trajectory", serviceArgs(dds(), d));
+  Process controller("controller", serviceArgs(dds(), d, {"--strength", "10"}));
+  Process estimator("estimator", serviceArgs(dds(), d));
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(300); }, 30s));
+
+  tr::QosProfile command_qos = tr::qosFor(tr::TopicId::kTorqueCommand, tr::Mode::kRealTime);
+  tr::Publisher<tr::TopicId::kTorqueCommand> fuzz_commands(*observer.participant_, "panda", command_qos);
+  tr::Publisher<tr::TopicId::kJointState> fuzz_states(*observer.participant_, "panda",
+                                                      tr::qosFor(tr::TopicId::kJointState, tr::Mode::kRealTime));
+  // Discovery of new writers can take a while (Fast DDS): fuzz only once the services read us.
+  ASSERT_TRUE(observer.waitFor([&] { return fuzz_commands.matched() >= 1 && fuzz_states.matched() >= 3; }, 10s))
+      << "fuzz writers not matched: torque_command " << fuzz_commands.matched() << ", joint_state "
+      << fuzz_states.matched();
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double bad_values[] = {nan, inf, -inf, 1e300, 1e6, -500.0};
+  std::mt19937 random(7);
+  for (int round = 0; round < 300; ++round) {
+    observer.poll();
+    const tr::JointState& latest = observer.history.back();
+    tr::TorqueCommand c;
+    c.robot.assign(round % 10 == 9 ? "not_panda" : "panda");
+    c.session = latest.session;
+    c.step = latest.step + 1;
+    c.strength = 1000;   // stronger than the real controller: the bridge must look at it
+    c.controller_id.assign("fuzzer");
+    std::vector<double> tau(round % 7 == 3 ? 5 : 7, 0.0);
+    tau[random() % tau.size()] = bad_values[random() % 6];
+    c.tau.assign(tau.data(), tau.size());
+    fuzz_commands.write(c);
+    tr::JointState s = latest;
+    s.q[random() % 7] = bad_values[random() % 3];
+    if (round % 5 == 0) s.qd.resize(3);
+    if (round % 11 == 0) s.robot.assign("other_robot");
+    fuzz_states.write(s);
+    std::this_thread::sleep_for(2ms);
+  }
+  observer.waitFor([] { return false; }, 500ms);
+  observer.expectEveryAppliedTorqueSafe();
+  int non_finite = 0, out_of_range = 0;
+  for (const auto& e : observer.safety_events) {
+    non_finite += e.reason == tr::reason::kCommandNonFinite;
+    out_of_range += e.reason == tr::reason::kCommandOutOfRange;
+  }
+  EXPECT_GT(non_finite, 0);
+  EXPECT_GT(out_of_range, 0);
+  ASSERT_TRUE(observer.waitFor([&] {
+    const auto* b = observer.status("bridge");
+    const auto* c = observer.status("controller");
+    return b && c && b->samples_rejected > 0 && c->samples_rejected > 0;
+  }, 3s)) << "rejections not counted in the status";
+  std::printf("[ measured ] %s: safety events non-finite %d, out-of-range %d; bridge rejected %u, controller "
+              "rejected %u\n", dds().c_str(), non_finite, out_of_range, observer.status("bridge")->samples_rejected,
+              observer.status("controller")->samples_rejected);
+  // Nobody crashed.
+  EXPECT_TRUE(bridge.alive());
+  EXPECT_TRUE(controller.alive());
+  EXPECT_TRUE(estimator.alive());
+  EXPECT_TRUE(trajectory.alive());
+  EXPECT_EQ(controller.stop(), 0);
+  EXPECT_EQ(estimator.stop(), 0);
+  EXPECT_EQ(trajectory.stop(), 0);
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, RealTime, ::testing::Values(Vendor{"cyclonedds", 0}, Vendor{"fastdds", 1}),
+                         [](const auto& vendor) { return std::string(vendor.param.name); });
+
+}  // namespace
