@@ -149,7 +149,7 @@ std::string resolveSetup(const TopicOptions& o, bool needs_topic, WatchSetup& se
   std::string backend = o.dds;
   if (backend.empty()) {
     const char* env = std::getenv("RMC_DDS");
-    backend = env && *env ? env : "fastdds";
+    backend = env && *env ? env : "cyclonedds";
   }
   std::string vendors;
   bool known = false;
@@ -618,7 +618,7 @@ int runHz(const TopicOptions& o) {
 
 // ---- registration ----------------------------------------------------------------------------------------------
 void addCommonOptions(CLI::App& command, TopicOptions& o, std::vector<CLI::Option*>& robot_options) {
-  command.add_option("--dds", o.dds, "DDS vendor: fastdds or cyclonedds (default: env RMC_DDS, else fastdds)");
+  command.add_option("--dds", o.dds, "DDS vendor: fastdds or cyclonedds (default: env RMC_DDS, else cyclonedds)");
   command.add_option("--domain", o.domain, "DDS domain id 0..232 (default: env RMC_DDS_DOMAIN, else 0)");
   robot_options.push_back(
       command.add_option("--robot", o.robot, "robot name of the topics rmc/<robot>/... (default panda)"));

@@ -2,7 +2,7 @@
 # are the built-in defaults. Precedence: command-line flag > environment (RMC_DDS, RMC_DDS_DOMAIN,
 # RMC_DDS_LOOPBACK) > this file > default. Unknown keys are errors (named with their path).
 transport:
-  dds: fastdds                   # fastdds | cyclonedds | inprocess (--dds; per service in rmc launch: --dds-bridge ...)
+  dds: cyclonedds                # cyclonedds | fastdds | inprocess (--dds; per service in rmc launch: --dds-bridge ...)
   domain: 0                      # DDS domain id 0..232 (--domain)
   loopback_only: false           # 127.0.0.1 only (--loopback); all services on one host
   fastdds_shared_memory: true    # Fast DDS shared-memory transport + data sharing; false = UDP only (visible to tshark)

@@ -77,7 +77,7 @@ endif()
 file(GLOB RMC_TRANSPORT_ALLOCATION_TESTS CONFIGURE_DEPENDS transport/allocation_*_test.cpp)
 if(RMC_TRANSPORT_ALLOCATION_TESTS)
   rmc_add_gtest(rmc_test_transport_allocation ${RMC_TRANSPORT_ALLOCATION_TESTS})
-  target_link_libraries(rmc_test_transport_allocation PRIVATE rmc::transport_all rmc_test_support)
+  target_link_libraries(rmc_test_transport_allocation PRIVATE rmc::transport_all rmc_service_common rmc_test_support)
 endif()
 
 # Bridge: safety supervisor, driver plugins.

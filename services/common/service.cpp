@@ -51,7 +51,7 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--set", o.sets, "Override a scenario key: key.path=value (repeatable)");
   app.add_option("--config", o.config, "Deployment config file (transport, QoS, per-service sections)")
       ->check(CLI::ExistingFile);
-  app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, fastdds)");
+  app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, cyclonedds)");
   app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)");
   app.add_flag("--lockstep", o.lockstep, "Lockstep mode: deterministic, reliable topics, faster than real time");
   app.add_flag("--realtime", o.realtime, "Real-time mode (default): the bridge clocks the loop at rate_hz");
@@ -122,7 +122,7 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
 
   // transport: dds, domain, loopback_only, fastdds_shared_memory, estimate_deadline_periods,
   // lockstep_step_timeout_s, qos
-  std::string backend = "fastdds";
+  std::string backend = "cyclonedds";   // the default: lower latency on every measurement here (README)
   int domain = 0;
   bool loopback = false, shared_memory = true;
   auto where = [&](const std::string& key) { return config_name + ": transport." + key; };

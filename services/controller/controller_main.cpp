@@ -124,7 +124,14 @@ class ControllerService {
     return false;
   }
 
+  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
+  // e.g. when the run ended early), so the recorder gets every sample we owe it.
   bool bridgeExited() {
+    if (!bridgeExitedNow()) return false;
+    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
+    return command_.step >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
+  }
+  bool bridgeExitedNow() {
     board_.poll();
     const tr::ServiceStatus* bridge = board_.find("bridge");
     return bridge && bridge->state == tr::service_state::kExited && bridge->session == session_ && session_ != 0;
@@ -342,6 +349,10 @@ class ControllerService {
   }
 
   int shutdown(int code) {
+    if (lockstep_) {   // the recorder's last rows: a reliable writer that exits drops unacknowledged samples
+      command_pub_.waitForAcknowledgments(std::chrono::seconds(2));
+      diagnostics_pub_.waitForAcknowledgments(std::chrono::seconds(2));
+    }
     status_.setState(tr::service_state::kExited, "exited");
     status_.flush();
     return code;
@@ -349,6 +360,7 @@ class ControllerService {
 
   static constexpr std::int64_t kNominalStep = std::numeric_limits<std::int64_t>::min();
 
+  std::int64_t exit_seen_ns_ = 0;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;

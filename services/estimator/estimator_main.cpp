@@ -97,13 +97,22 @@ class EstimatorService {
       pending_ = false;
       housekeeping();
     }
+    // Lockstep: the recorder must still get our last samples (a reliable writer that exits drops unacked ones).
+    if (lockstep_) estimate_pub_.waitForAcknowledgments(std::chrono::seconds(2));
     status_.setState(tr::service_state::kExited, "exited");
     status_.flush();
     return 0;
   }
 
  private:
+  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
+  // e.g. when the run ended early), so the recorder gets every sample we owe it.
   bool bridgeExited() {
+    if (!bridgeExitedNow()) return false;
+    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
+    return last_step_ >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
+  }
+  bool bridgeExitedNow() {
     board_.poll();
     const tr::ServiceStatus* bridge = board_.find("bridge");
     return bridge && bridge->state == tr::service_state::kExited && session_ != 0 && bridge->session == session_;
@@ -201,6 +210,7 @@ class EstimatorService {
       spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
   }
 
+  std::int64_t exit_seen_ns_ = 0;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;

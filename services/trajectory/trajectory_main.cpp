@@ -74,13 +74,21 @@ class TrajectoryService {
       status_.setLastStep(state_.step);
       status_.publish();
     }
+    if (lockstep_) setpoint_pub_.waitForAcknowledgments(std::chrono::seconds(2));   // the recorder's last rows
     status_.setState(tr::service_state::kExited, "exited");
     status_.flush();
     return 0;
   }
 
  private:
+  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
+  // e.g. when the run ended early), so the recorder gets every sample we owe it.
   bool bridgeExited() {
+    if (!bridgeExitedNow()) return false;
+    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
+    return state_.step >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
+  }
+  bool bridgeExitedNow() {
     board_.poll();
     const tr::ServiceStatus* bridge = board_.find("bridge");
     return bridge && bridge->state == tr::service_state::kExited && session_ != 0 && bridge->session == session_;
@@ -214,6 +222,7 @@ class TrajectoryService {
       spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
   }
 
+  std::int64_t exit_seen_ns_ = 0;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;

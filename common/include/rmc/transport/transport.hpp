@@ -140,7 +140,7 @@ class RawReader {
 };
 
 struct ParticipantOptions {
-  std::string backend = "fastdds";  // fastdds | cyclonedds | inprocess
+  std::string backend = "cyclonedds";  // cyclonedds | fastdds | inprocess
   int domain_id = 0;                // 0..232
   std::string name;                 // participant / service instance name
   bool loopback_only = false;       // tests: 127.0.0.1 only (Cyclone: lo with multicast)

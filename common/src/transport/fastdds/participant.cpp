@@ -221,6 +221,13 @@ bool ReaderBase::waitForData(Nanoseconds timeout) {
   // preallocated sample and keep it for the next take().
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (true) {
+    std::uint64_t seen = 0;
+    {
+      // Read the event count before trying to take: a sample arriving after the attempt bumps it, so the wait
+      // below cannot miss it.
+      std::lock_guard lock(data_mutex_);
+      seen = data_events_;
+    }
     {
       std::lock_guard lock(take_mutex_);
       if (has_pending_) return true;
@@ -229,11 +236,8 @@ bool ReaderBase::waitForData(Nanoseconds timeout) {
         return true;
       }
     }
-    const auto remaining = deadline - std::chrono::steady_clock::now();
-    if (remaining <= Nanoseconds::zero()) return false;
-    if (!reader_->wait_for_unread_message(durationOf(std::chrono::duration_cast<Nanoseconds>(remaining)))) {
-      return false;
-    }
+    std::unique_lock lock(data_mutex_);
+    if (!data_ready_.wait_until(lock, deadline, [&] { return data_events_ != seen; })) return false;
   }
 }
 
@@ -253,7 +257,14 @@ void ReaderBase::notify(EventKind kind, std::int32_t count, std::int32_t count2)
   if (events_) events_(Event{kind, topic_, count, count2});
 }
 
-void ReaderBase::on_data_available(fdds::DataReader*) { notify(EventKind::kDataAvailable, 0); }
+void ReaderBase::on_data_available(fdds::DataReader*) {
+  {
+    std::lock_guard lock(data_mutex_);
+    ++data_events_;
+  }
+  data_ready_.notify_all();
+  notify(EventKind::kDataAvailable, 0);
+}
 
 void ReaderBase::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& info) {
   matched_.store(info.current_count);

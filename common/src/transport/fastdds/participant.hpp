@@ -18,6 +18,7 @@
 #include <atomic>
 #include <map>
 #include <memory>
+#include <condition_variable>
 #include <mutex>
 #include <string>
 
@@ -177,6 +178,11 @@ class ReaderBase : public RawReader, private fdds::DataReaderListener {
   fdds::DataReader* reader_ = nullptr;
   std::mutex take_mutex_;
   bool has_pending_ = false;  // fastSample() holds an accepted sample that waitForData took ahead of take()
+  // waitForData sleeps on this, woken by on_data_available: measured, DataReader::wait_for_unread_message
+  // (2.9) woke late enough to make a lockstep step ~2x slower.
+  std::mutex data_mutex_;
+  std::condition_variable data_ready_;
+  std::uint64_t data_events_ = 0;
   std::atomic<std::int32_t> matched_{0};
   std::atomic<std::int32_t> deadline_missed_{0};
   std::atomic<std::int32_t> alive_writers_{0};
