@@ -5,6 +5,7 @@ add_executable(rmc
   sim_command.cpp
   topic_command.cpp
   launch_command.cpp
+  goal_command.cpp
 )
 target_link_libraries(rmc PRIVATE rmc::dynamics rmc::control rmc::sim rmc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   rmc_service_common rmc::transport_all)

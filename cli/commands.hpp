@@ -13,5 +13,7 @@ void registerSimCommands(CLI::App& app);
 void registerTopicCommands(CLI::App& app);
 // `rmc launch`: the scenario on the four services as separate processes (lockstep or real time).
 void registerLaunchCommands(CLI::App& app);
+// `rmc goal`: sends a goal to the trajectory generator and reports its answer.
+void registerGoalCommands(CLI::App& app);
 
 }  // namespace rmc::cli

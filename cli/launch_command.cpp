@@ -240,6 +240,8 @@ int runLaunch(const LaunchOptions& o) {
     try {
       const rmc::sim::RunRecord record = recorder->record();
       if (!o.out.empty()) {
+        const std::filesystem::path parent = std::filesystem::path(o.out).parent_path();
+        if (!parent.empty()) std::filesystem::create_directories(parent);
         rmc::sim::writeRunRecordCsvFile(o.out, record);
         logger->info("run record: {} ({} rows)", o.out, record.size());
       }
@@ -263,10 +265,16 @@ int runLaunch(const LaunchOptions& o) {
     while (std::getline(in, line)) {
       const auto comma = line.find(',');
       const double ns = std::stod(line.substr(comma + 1));
-      if (ns < 0) ++missing; else us.push_back(ns * 1e-3);
+      // Steps before the first command are start-up (controller not yet matched), not misses.
+      if (ns < 0) {
+        if (!us.empty()) ++missing;
+      } else {
+        us.push_back(ns * 1e-3);
+      }
     }
     const double p50 = percentile(us, 0.5), p99 = percentile(us, 0.99), p999 = percentile(us, 0.999);
-    std::printf("state->command latency [us]: median %.1f, p99 %.1f, p99.9 %.1f, max %.1f; steps without a command %ld\n",
+    std::printf("state->command latency [us]: median %.1f, p99 %.1f, p99.9 %.1f, max %.1f; steps without a command "
+                "(after the first) %ld\n",
                 p50, p99, p999, us.empty() ? std::nan("") : us.back(), missing);
   }
   if (!o.plot.empty() && !o.out.empty() && code == 0) {

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   rmc::cli::registerSimCommands(app);
   rmc::cli::registerTopicCommands(app);
   rmc::cli::registerLaunchCommands(app);
+  rmc::cli::registerGoalCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -145,6 +145,7 @@ rmc_lockstep_test(start_order.estimator_first_mixed planar2_adaptive_slotine_li.
 add_executable(rmc_test_realtime dds/realtime_test.cpp)
 target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
 target_compile_definitions(rmc_test_realtime PRIVATE ${RMC_TEST_DEFINITIONS})
-add_dependencies(rmc_test_realtime rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+target_include_directories(rmc_test_realtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
 gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)

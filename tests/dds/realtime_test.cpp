@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "rmc/transport/qos.hpp"
+#include "run_command.hpp"
 #include "rmc/transport/transport.hpp"
 
 namespace {
@@ -357,6 +358,38 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
   EXPECT_TRUE(controller.alive());
   EXPECT_TRUE(estimator.alive());
   EXPECT_TRUE(trajectory.alive());
+  EXPECT_EQ(controller.stop(), 0);
+  EXPECT_EQ(estimator.stop(), 0);
+  EXPECT_EQ(trajectory.stop(), 0);
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+TEST_P(RealTime, GoalsOutsideTheJointLimitsAreRefusedAndValidGoalsAreFollowed) {
+  const int d = domain(124 + 100);   // 224/225: see tests/transport/README.md
+  Observer observer(dds(), d);
+  Process bridge("bridge", serviceArgs(dds(), d));
+  Process trajectory("trajectory", serviceArgs(dds(), d));
+  Process estimator("estimator", serviceArgs(dds(), d));
+  Process controller("controller", serviceArgs(dds(), d));
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(300); }, 30s));
+  const std::string goal = kBin + "rmc goal --robot panda --dds " + dds() + " --domain " + std::to_string(d) +
+                           " --loopback --wait 10 ";
+  // panda_joint4 must stay in [-3.0718, -0.0698] rad.
+  const rmc::test::CommandResult refused = rmc::test::runCommand(goal + "--id 7 --duration 2 --quintic 0,0,0,0.5,0,1.5,0.8 2>&1");
+  EXPECT_EQ(refused.exit_code, 3) << refused.out;
+  EXPECT_NE(refused.out.find("goal 7 refused"), std::string::npos) << refused.out;
+  EXPECT_NE(refused.out.find("panda_joint4"), std::string::npos) << refused.out;
+  const double target[7] = {0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.6};
+  const rmc::test::CommandResult accepted =
+      rmc::test::runCommand(goal + "--id 8 --duration 1.5 --quintic 0.3,-0.5,0.2,-2.0,0.1,1.8,0.6 2>&1");
+  ASSERT_EQ(accepted.exit_code, 0) << accepted.out;
+  // The arm arrives (quintic 1.5 s, possibly stretched to the limits) and settles near the target.
+  ASSERT_TRUE(observer.waitFor([&] {
+    double worst = 0;
+    for (std::size_t i = 0; i < 7; ++i) worst = std::max(worst, std::abs(observer.history.back().q[i] - target[i]));
+    return worst < 0.02;
+  }, 15s)) << "the arm did not reach the accepted goal";
+  observer.expectEveryAppliedTorqueSafe();
   EXPECT_EQ(controller.stop(), 0);
   EXPECT_EQ(estimator.stop(), 0);
   EXPECT_EQ(trajectory.stop(), 0);
