@@ -27,5 +27,6 @@ bridge:
     check_velocity_limits: true
     velocity_limit_factor: 1.0
     auto_enable: true            # HOLD -> ACTIVE on the first valid command (false: needs an enable request)
+    reactivate_delay_ms: 100     # after a controlled stop: time in HOLD before commands re-activate
 controller:
   strength: 100                  # ownership strength of torque_command (--strength); hot standby: lower

@@ -124,10 +124,15 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       else if (name == "position_limit_margin") number(c.position_limit_margin, 0);
       else if (name == "velocity_limit_factor") number(c.velocity_limit_factor, 0);
       else if (name == "auto_enable") flag(c.auto_enable);
+      else if (name == "reactivate_delay_ms") {
+        number(ms, 0);
+        c.reactivate_delay_s = ms * 1e-3;
+      }
       else
         errors.push_back(where + ": unknown key, expected max_torque_rate, stop_deceleration, effort_limits, stop_gain, "
                                  "stop_velocity_tolerance, hold_kp, hold_kd, command_timeout_ms, check_position_limits, "
-                                 "check_velocity_limits, position_limit_margin, velocity_limit_factor or auto_enable");
+                                 "check_velocity_limits, position_limit_margin, velocity_limit_factor, auto_enable or "
+                                 "reactivate_delay_ms");
     }
   }
   return c;

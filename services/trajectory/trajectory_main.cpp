@@ -66,7 +66,17 @@ class TrajectoryService {
         session_ = state_.session;
         status_.setSession(session_);
         spdlog::info("following bridge session {:08x}", session_);
+        started_ = lockstep_;
+        time_offset_ = 0.0;
         publish(state_.step, state_.t);
+      }
+      // Real time: the scenario's trajectory starts when the bridge first applies commands (ACTIVE), not at
+      // the bridge's t = 0: until then the robot is held, and a trajectory already under way would kick it.
+      // Lockstep: the bridge is ACTIVE from step 0, so the times are those of rmc sim.
+      if (!started_ && state_.supervisor_state == tr::supervisor::kActive) {
+        started_ = true;
+        time_offset_ = state_.t;
+        spdlog::info("bridge ACTIVE at t = {:.3f} s: the trajectory starts", state_.t);
       }
       protectiveStop();
       const std::int64_t next = state_.step + 1;
@@ -120,10 +130,14 @@ class TrajectoryService {
     const std::uint8_t supervisor = state_.supervisor_state;
     const bool was_active = last_supervisor_state_ == tr::supervisor::kActive;
     last_supervisor_state_ = supervisor;
-    if (lockstep_ || supervisor != tr::supervisor::kHold || !(was_active || stopping_seen_)) {
-      if (supervisor == tr::supervisor::kStopping) stopping_seen_ = true;
+    if (lockstep_) return;
+    if (supervisor == tr::supervisor::kStopping) {   // the robot is being stopped: wait until it is at rest
+      stopping_seen_ = true;
       return;
     }
+    // At rest again: after a stop (HOLD, or straight back to ACTIVE), or ACTIVE -> HOLD / FAULT directly.
+    const bool after_stop = stopping_seen_ || (was_active && supervisor != tr::supervisor::kActive);
+    if (!after_stop) return;
     stopping_seen_ = false;
     sim::TrajectorySpec spec;
     spec.kind = sim::TrajectoryKind::kHold;
@@ -137,7 +151,7 @@ class TrajectoryService {
   }
 
   void publish(std::int64_t step, double t) {
-    trajectory_->evaluate(t, q_d_, qd_d_, qdd_d_);
+    trajectory_->evaluate(started_ ? t - time_offset_ : 0.0, q_d_, qd_d_, qdd_d_);
     message_.session = session_;
     message_.step = step;
     message_.stamp_ns = tr::wallClockNs();
@@ -167,7 +181,8 @@ class TrajectoryService {
     if (goal.goal_id == 0) return "goal_id: expected > 0";
     if (!tr::validate(goal, n_, &why_)) return why_;
     const auto& model = setup_.scenario.controller_model;
-    const double start_time = std::max(goal.start_time, last_t_);
+    // In the trajectory's own time (real time: the bridge's t minus the start offset).
+    const double start_time = std::max(goal.start_time, last_t_) - (started_ ? time_offset_ : 0.0);
     Eigen::VectorXd start(n_), unused_v(n_), unused_a(n_);
     trajectory_->evaluate(start_time, start, unused_v, unused_a);
     if (!goal.start.empty()) goal.start.copyTo(start);
@@ -240,6 +255,8 @@ class TrajectoryService {
   std::string why_;
   std::uint32_t session_ = 0, goal_id_ = 0;
   double last_t_ = 0.0;
+  double time_offset_ = 0.0;   // real time: the bridge's t at which the trajectory started
+  bool started_ = false;
   int expected_readers_ = 1;
   std::uint8_t last_supervisor_state_ = tr::supervisor::kInit;
   bool lockstep_ = false, stopping_seen_ = false;

@@ -603,7 +603,10 @@ TEST(SafetySupervisor, CommandsWhileStoppingDoNotReactivateBeforeHold) {
   supervisor.cycle(5e-3, 5, q, qd, nullptr, tau);
   EXPECT_EQ(supervisor.state(), state::kHold);
   EXPECT_TRUE(hasEvent(drainEvents(supervisor), reason::kStopComplete));
-  supervisor.cycle(6e-3, 6, q, qd, &command, tau);   // auto_enable: the stream resumes
+  // auto_enable: the stream resumes, but only after reactivate_delay_s (0.1 s) at rest in HOLD.
+  supervisor.cycle(6e-3, 6, q, qd, &command, tau);
+  EXPECT_EQ(supervisor.state(), state::kHold);
+  supervisor.cycle(5e-3 + 0.1, 105, q, qd, &command, tau);
   EXPECT_EQ(supervisor.state(), state::kActive);
   EXPECT_TRUE(hasEvent(drainEvents(supervisor), reason::kCommandsArrived));
 }
@@ -622,6 +625,8 @@ TEST(SafetySupervisor, OperatorStopHoldsUntilEnable) {
   EXPECT_EQ(supervisor.state(), state::kHold);
   supervisor.requestEnable(4);
   supervisor.cycle(4e-3, 4, q, qd, &command, tau);
+  EXPECT_EQ(supervisor.state(), state::kHold);   // enabled, but not yet reactivate_delay_s in HOLD
+  supervisor.cycle(0.2, 200, q, qd, &command, tau);
   EXPECT_EQ(supervisor.state(), state::kActive);
 }
 

@@ -32,7 +32,9 @@ namespace tr = rmc::transport;
 using namespace std::chrono_literals;
 
 const std::string kBin = std::string(RMC_BINARY_DIR) + "/bin/";
-const std::string kScenario = std::string(RMC_SOURCE_DIR) + "/config/scenarios/panda_adaptive_slotine_li.yaml";
+// Pick and place: starts and ends at rest (a sine starts at full speed, whose start-up kick can trip the
+// bridge's velocity limits on joint 7).
+const std::string kScenario = std::string(RMC_SOURCE_DIR) + "/config/scenarios/panda_pick_and_place.yaml";
 // panda URDF effort limits [N m]
 const double kEffort[7] = {87, 87, 87, 87, 12, 12, 12};
 
@@ -99,6 +101,7 @@ class Process {
 std::vector<std::string> serviceArgs(const std::string& dds, int domain, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {kScenario, "--realtime", "--dds", dds, "--domain", std::to_string(domain),
                                    "--loopback", "--duration", "40", "--log-level", "info"};
+  if (const char* config = std::getenv("RMC_TEST_SERVICE_CONFIG")) args.insert(args.end(), {"--config", config});
   args.insert(args.end(), extra.begin(), extra.end());
   return args;
 }
@@ -389,6 +392,32 @@ TEST_P(RealTime, GoalsOutsideTheJointLimitsAreRefusedAndValidGoalsAreFollowed) {
     for (std::size_t i = 0; i < 7; ++i) worst = std::max(worst, std::abs(observer.history.back().q[i] - target[i]));
     return worst < 0.02;
   }, 15s)) << "the arm did not reach the accepted goal";
+  observer.expectEveryAppliedTorqueSafe();
+  EXPECT_EQ(controller.stop(), 0);
+  EXPECT_EQ(estimator.stop(), 0);
+  EXPECT_EQ(trajectory.stop(), 0);
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+// kill -9 leaves Fast DDS shared-memory segments and (rarely) aborts survivors (dds-facts.md): repeat it with
+// shared memory on; the bridge must survive every round, reach HOLD and come back to ACTIVE.
+TEST_P(RealTime, RepeatedKillOfTheControllerLeavesTheBridgeRunning) {
+  const int d = domain(126 + 100);   // 226/227
+  Observer observer(dds(), d);
+  Process bridge("bridge", serviceArgs(dds(), d));
+  Process trajectory("trajectory", serviceArgs(dds(), d));
+  Process controller("controller", serviceArgs(dds(), d));
+  Process estimator("estimator", serviceArgs(dds(), d));
+  for (int round = 0; round < 5; ++round) {
+    ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(200); }, 30s)) << "round " << round;
+    controller.kill9();
+    ASSERT_TRUE(observer.waitFor([&] { return observer.history.back().supervisor_state == tr::supervisor::kHold; }, 10s))
+        << "round " << round << ": no HOLD after kill -9";
+    ASSERT_TRUE(bridge.alive()) << "round " << round;
+    ASSERT_TRUE(trajectory.alive() && estimator.alive()) << "round " << round;
+    controller = Process("controller", serviceArgs(dds(), d));
+  }
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(200); }, 30s));
   observer.expectEveryAppliedTorqueSafe();
   EXPECT_EQ(controller.stop(), 0);
   EXPECT_EQ(estimator.stop(), 0);

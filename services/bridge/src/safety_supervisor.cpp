@@ -209,6 +209,7 @@ void SafetySupervisor::cycle(double t, std::int64_t step, const Eigen::VectorXd&
     const bool budget_spent = t - stopping_start_t_ >= stopping_budget_s_;
     if (stopped || budget_spent) {
       captureHold(q);
+      hold_entered_after_stop_t_ = t;
       transition(state::kHold, reason::kStopComplete, step, -1, qd.cwiseAbs().maxCoeff(),
                  config_.stop_velocity_tolerance,
                  stopped ? "stopped: holding position" : "stop time budget spent: holding position");
@@ -218,7 +219,12 @@ void SafetySupervisor::cycle(double t, std::int64_t step, const Eigen::VectorXd&
 
   if (state_ == state::kHold) {
     if (hold_capture_pending_) captureHold(q);
-    if (command && enabled_) {
+    // After a controlled stop, commands re-activate only after reactivate_delay_s in HOLD: the trajectory
+    // generator and the controller first see the robot at rest (their setpoints and states restart there).
+    const bool settled = config_.lockstep || hold_entered_after_stop_t_ < 0.0 ||
+                         t - hold_entered_after_stop_t_ >= config_.reactivate_delay_s;
+    if (command && enabled_ && settled) {
+      hold_entered_after_stop_t_ = -1.0;
       transition(state::kActive, reason::kCommandsArrived, step, -1, kNotApplicable, kNotApplicable,
                  config_.lockstep ? "commands arrived (lockstep)" : "commands arrived");
     }

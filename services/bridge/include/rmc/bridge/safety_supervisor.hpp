@@ -43,6 +43,7 @@ struct SupervisorConfig {
   double velocity_limit_factor = 1.0;   // limit = factor * URDF velocity
   bool lockstep = false;                // transparent mode (see above)
   bool auto_enable = true;              // HOLD -> ACTIVE on the first valid command without an enable request
+  double reactivate_delay_s = 0.1;      // after a controlled stop: time in HOLD before commands re-activate
 };
 
 // A transition or a warning, with its reason (REASON_* of messages.hpp).
@@ -132,6 +133,7 @@ class SafetySupervisor {
   std::int64_t dropped_events_ = 0;
   bool stopping_timed_ = false;
   double stopping_start_t_ = 0.0, stopping_budget_s_ = 0.0;
+  double hold_entered_after_stop_t_ = -1.0;   // HOLD reached by a controlled stop at this t (-1: not)
 };
 
 }  // namespace rmc::bridge
