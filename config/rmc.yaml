@@ -5,7 +5,7 @@ transport:
   dds: cyclonedds                # cyclonedds | fastdds | inprocess (--dds; per service in rmc launch: --dds-bridge ...)
   domain: 0                      # DDS domain id 0..232 (--domain)
   loopback_only: false           # 127.0.0.1 only (--loopback); all services on one host
-  fastdds_shared_memory: true    # Fast DDS shared-memory transport + data sharing; false = UDP only (visible to tshark)
+  fastdds_shared_memory: false   # Fast DDS shared-memory transport + data sharing (off: kill -9 of a peer stalls 2.9 SHM ports)
   estimate_deadline_periods: 10  # the estimate is stale after N control periods -> controller DEGRADED (nominal model)
   lockstep_step_timeout_s: 10    # lockstep: a step that does not complete in this time ends the run with an error
   qos:                           # per-topic overrides of the QoS table (docs/transport-design.md (c)), e.g.
@@ -14,7 +14,7 @@ transport:
 bridge:
   driver: sim                    # driver plugin: a name (build/lib/librmc_driver_NAME.so) or a path (--driver)
   supervisor:
-    command_timeout_ms: 10       # no valid command this long in ACTIVE -> STOPPING (default 10 periods)
+    command_timeout_ms: 20       # no valid command this long in ACTIVE -> STOPPING (default 20 periods)
     max_torque_rate: 5000        # [N m/s] per joint, real time (lockstep: off); 0 = off
     stop_deceleration: 10        # [rad/s^2] per joint (scalar or list) during STOPPING
     stop_gain: 50                # [1/s] STOPPING: a = -clamp(stop_gain qd, stop_deceleration)

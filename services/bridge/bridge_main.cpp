@@ -17,9 +17,9 @@
 // each step, the command of the strongest controller that answered it (failover in one cycle; see README
 // "Hot standby" for why this is not left to DDS exclusive ownership alone).
 //
-// Controlled-stop bound (real time): no valid command for command_timeout_s (10 T) -> STOPPING, which brings
-// every joint to rest at stop_deceleration: t_stop <= 10 T + T + max_i |qd_i| / a_stop,i + 5 / stop_gain
-// (SafetySupervisor::stopTimeBound; 111 ms + max|qd| / 10 rad/s^2 with the defaults at 1 kHz).
+// Controlled-stop bound (real time): no valid command for command_timeout_s (20 T) -> STOPPING, which brings
+// every joint to rest at stop_deceleration: t_stop <= 20 T + T + max_i |qd_i| / a_stop,i + 5 / stop_gain
+// (SafetySupervisor::stopTimeBound; 121 ms + max|qd| / 10 rad/s^2 with the defaults at 1 kHz).
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -46,10 +46,12 @@ struct BridgeOptions {
 
 br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& driver, std::vector<std::string>& errors) {
   br::SupervisorConfig c;
-  // A controlled stop after 10 periods without a valid command (10 ms at 1 kHz). The DDS deadline of
+  // A controlled stop after 20 periods without a valid command (20 ms at 1 kHz). The DDS deadline of
   // torque_command is 2 T and its misses are counted (status, diagnostics), but one late sample on a shared,
-  // non-real-time machine must not stop the robot; libfranka likewise tolerates a few lost packets.
-  c.command_timeout_s = 10.0 * setup.period_s;
+  // non-real-time machine must not stop the robot (libfranka likewise tolerates a few lost packets): measured
+  // here, a Fast DDS participant joining the domain, or a Fast DDS controller failover, paused the command
+  // stream for just over 10 ms.
+  c.command_timeout_s = 20.0 * setup.period_s;
   c.lockstep = setup.mode == tr::Mode::kLockstep;
   // Joints whose URDF has no effort limit (effort="0", e.g. planar2, puma560): the supervisor still needs one.
   c.fallback_effort = 1000.0;

@@ -124,7 +124,10 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   // lockstep_step_timeout_s, qos
   std::string backend = "cyclonedds";   // the default: lower latency on every measurement here (README)
   int domain = 0;
-  bool loopback = false, shared_memory = true;
+  // Fast DDS shared memory off by default: after kill -9 of a peer, Fast DDS 2.9 SHM ports stalled the
+  // survivors (> 10 ms without commands) or stopped discovering restarted participants (tests/dds). UDP on
+  // loopback has about the same latency here.
+  bool loopback = false, shared_memory = false;
   auto where = [&](const std::string& key) { return config_name + ": transport." + key; };
   if (transport && transport.IsMap()) {
     for (const auto& entry : transport) {
@@ -221,7 +224,10 @@ void requestStop() { g_stop.store(true); }
 StatusReporter::StatusReporter(tr::Participant& participant, const ServiceSetup& setup)
     : publisher_(participant, setup.robot, [&] {
         tr::QosProfile q = setup.qos[tr::TopicId::kStatus];
-        q.depth = 1;   // writers keep their newest status only (late joiners get exactly that)
+        // Writers keep their last 8: a reliable keep-last-1 writer may replace a status before it is sent, and
+        // `rmc goal` must see "goal N refused" even when the next status follows at once. Readers keep the
+        // newest per service.
+        q.depth = 8;
         return q;
       }()) {
   status_.robot.assign(setup.robot);
