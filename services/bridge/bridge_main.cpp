@@ -463,11 +463,7 @@ class BridgeService {
     }
   }
 
-  void reject(const std::string& why) {
-    status_.countRejected(why);
-    if (status_.rejected() <= 10 || status_.rejected() % 1000 == 0)
-      spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
-  }
+  void reject(const std::string& why) { status_.reject(why); }
   void stale(const std::string& why) {
     ++stale_;
     if (stale_ <= 5 || stale_ % 1000 == 0) spdlog::debug("dropped stale ({} so far): {}", stale_, why);

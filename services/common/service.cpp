@@ -256,6 +256,43 @@ void StatusReporter::countRejected(std::string_view why) {
   status_.last_error.assignTruncated(why);
 }
 
+void StatusReporter::reject(std::string_view why) {
+  countRejected(why);
+  if (status_.samples_rejected <= 10 || status_.samples_rejected % 1000 == 0)
+    spdlog::warn("rejected ({} so far): {}", status_.samples_rejected, why);
+}
+
+bool takeJointState(tr::Subscriber<tr::TopicId::kJointState>& subscriber, const ServiceSetup& setup,
+                    StatusReporter& status, tr::JointState& scratch, tr::JointState& state, bool one) {
+  const std::size_t dof = static_cast<std::size_t>(setup.scenario.controller_model.dof());
+  std::string why;
+  bool got = false;
+  while (subscriber.take(scratch)) {
+    status.countReceived();
+    if (scratch.robot.view() != setup.robot) {
+      status.reject("joint_state: robot \"" + scratch.robot.str() + "\", expected \"" + setup.robot + "\"");
+      continue;
+    }
+    if (!tr::validate(scratch, dof, &why)) {
+      status.reject("joint_state: " + why);
+      continue;
+    }
+    state = scratch;
+    got = true;
+    if (one) break;
+  }
+  return got;
+}
+
+bool LockstepEnd::reached(StatusBoard& board, std::uint32_t session, std::int64_t last_step, long steps) {
+  board.poll();
+  const tr::ServiceStatus* bridge = board.find("bridge");
+  if (!bridge || bridge->state != tr::service_state::kExited || session == 0 || bridge->session != session)
+    return false;
+  if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
+  return last_step >= steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
+}
+
 void StatusReporter::publish(bool force) {
   const std::int64_t now = tr::monotonicNs();
   if (!force && now - last_publish_ns_ < 1'000'000'000) return;

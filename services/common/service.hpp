@@ -90,6 +90,8 @@ class StatusReporter {
   void countReceived(std::uint64_t n = 1) { status_.samples_received += n; }
   void countPublished(std::uint64_t n = 1) { status_.samples_published += n; }
   void countRejected(std::string_view why);
+  // countRejected plus a warning in the log (the first 10, then every 1000th: garbage must not flood the log).
+  void reject(std::string_view why);
   void setDeadlineMisses(std::uint32_t n) { status_.deadline_misses = n; }
   void setWatchdogTrips(std::uint32_t n) { status_.watchdog_trips = n; }
   void setError(std::string_view error) { status_.last_error.assignTruncated(error); }
@@ -118,6 +120,23 @@ class StatusBoard {
   tr::Subscriber<tr::TopicId::kStatus> subscriber_;
   std::vector<tr::ServiceStatus> statuses_;
   tr::ServiceStatus scratch_;
+};
+
+// Takes the joint_state samples that arrived: rejects (counted, logged) those of another robot or with wrong
+// sizes / non-finite values, copies the accepted one into `state`. `one`: stop at the first accepted sample
+// (lockstep: every step, in order); else keep the newest (real time). True if a sample was accepted.
+bool takeJointState(tr::Subscriber<tr::TopicId::kJointState>& subscriber, const ServiceSetup& setup,
+                    StatusReporter& status, tr::JointState& scratch, tr::JointState& state, bool one);
+
+// Lockstep end for the services that follow the bridge: true once the bridge has exited and this service has
+// done the run's last step (or 2 s have passed since the bridge exited, e.g. when the run ended early), so the
+// recorder gets every sample it is owed.
+class LockstepEnd {
+ public:
+  bool reached(StatusBoard& board, std::uint32_t session, std::int64_t last_step, long steps);
+
+ private:
+  std::int64_t exit_seen_ns_ = 0;
 };
 
 // Writes safety events with increasing ids.

@@ -124,18 +124,8 @@ class ControllerService {
     return false;
   }
 
-  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
-  // e.g. when the run ended early), so the recorder gets every sample we owe it.
-  bool bridgeExited() {
-    if (!bridgeExitedNow()) return false;
-    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
-    return command_.step >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
-  }
-  bool bridgeExitedNow() {
-    board_.poll();
-    const tr::ServiceStatus* bridge = board_.find("bridge");
-    return bridge && bridge->state == tr::service_state::kExited && bridge->session == session_ && session_ != 0;
-  }
+  bool bridgeExited() { return lockstep_end_.reached(board_, session_, command_.step, setup_.steps); }
+
 
   void drainInputs() {
     while (setpoint_sub_.take(setpoint_in_)) {
@@ -180,21 +170,7 @@ class ControllerService {
   }
 
   bool takeState() {
-    bool got = false;
-    while (state_sub_.take(state_in_)) {
-      status_.countReceived();
-      if (state_in_.robot.view() != setup_.robot) {
-        reject("joint_state: robot \"" + state_in_.robot.str() + "\", expected \"" + setup_.robot + "\"");
-        continue;
-      }
-      if (!tr::validate(state_in_, n_, &why_)) {
-        reject("joint_state: " + why_);
-        continue;
-      }
-      state_ = state_in_;
-      got = true;
-      if (lockstep_) break;   // every step, in order
-    }
+    const bool got = takeJointState(state_sub_, setup_, status_, state_in_, state_, lockstep_);
     if (!got) return false;
     if (state_.session != session_) startSession(state_.session);
     pending_ = true;
@@ -342,11 +318,7 @@ class ControllerService {
     status_.publish();
   }
 
-  void reject(const std::string& why) {
-    status_.countRejected(why);
-    if (status_.rejected() <= 10 || status_.rejected() % 1000 == 0)
-      spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
-  }
+  void reject(const std::string& why) { status_.reject(why); }
 
   int shutdown(int code) {
     if (lockstep_) {   // the recorder's last rows: a reliable writer that exits drops unacknowledged samples
@@ -360,7 +332,7 @@ class ControllerService {
 
   static constexpr std::int64_t kNominalStep = std::numeric_limits<std::int64_t>::min();
 
-  std::int64_t exit_seen_ns_ = 0;
+  LockstepEnd lockstep_end_;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;

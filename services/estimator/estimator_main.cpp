@@ -105,18 +105,8 @@ class EstimatorService {
   }
 
  private:
-  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
-  // e.g. when the run ended early), so the recorder gets every sample we owe it.
-  bool bridgeExited() {
-    if (!bridgeExitedNow()) return false;
-    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
-    return last_step_ >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
-  }
-  bool bridgeExitedNow() {
-    board_.poll();
-    const tr::ServiceStatus* bridge = board_.find("bridge");
-    return bridge && bridge->state == tr::service_state::kExited && session_ != 0 && bridge->session == session_;
-  }
+  bool bridgeExited() { return lockstep_end_.reached(board_, session_, last_step_, setup_.steps); }
+
 
   void drainSetpoints() {
     while (setpoint_sub_.take(setpoint_in_)) {
@@ -134,21 +124,7 @@ class EstimatorService {
   }
 
   bool takeState() {
-    bool got = false;
-    while (state_sub_.take(state_in_)) {
-      status_.countReceived();
-      if (state_in_.robot.view() != setup_.robot) {
-        reject("joint_state: robot \"" + state_in_.robot.str() + "\", expected \"" + setup_.robot + "\"");
-        continue;
-      }
-      if (!tr::validate(state_in_, n_, &why_)) {
-        reject("joint_state: " + why_);
-        continue;
-      }
-      state_ = state_in_;
-      got = true;
-      if (lockstep_) break;
-    }
+    const bool got = takeJointState(state_sub_, setup_, status_, state_in_, state_, lockstep_);
     if (!got) return false;
     if (state_.session != session_) {
       spdlog::info("following bridge session {:08x}: estimate restarts from its initial value", state_.session);
@@ -204,13 +180,9 @@ class EstimatorService {
     status_.publish();
   }
 
-  void reject(const std::string& why) {
-    status_.countRejected(why);
-    if (status_.rejected() <= 10 || status_.rejected() % 1000 == 0)
-      spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
-  }
+  void reject(const std::string& why) { status_.reject(why); }
 
-  std::int64_t exit_seen_ns_ = 0;
+  LockstepEnd lockstep_end_;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;

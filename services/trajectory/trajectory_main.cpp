@@ -91,37 +91,10 @@ class TrajectoryService {
   }
 
  private:
-  // Lockstep end: the bridge has exited and we have done the last step (or 2 s have passed since it exited,
-  // e.g. when the run ended early), so the recorder gets every sample we owe it.
-  bool bridgeExited() {
-    if (!bridgeExitedNow()) return false;
-    if (exit_seen_ns_ == 0) exit_seen_ns_ = tr::monotonicNs();
-    return state_.step >= setup_.steps - 1 || tr::monotonicNs() - exit_seen_ns_ > 2'000'000'000;
-  }
-  bool bridgeExitedNow() {
-    board_.poll();
-    const tr::ServiceStatus* bridge = board_.find("bridge");
-    return bridge && bridge->state == tr::service_state::kExited && session_ != 0 && bridge->session == session_;
-  }
+  bool bridgeExited() { return lockstep_end_.reached(board_, session_, state_.step, setup_.steps); }
 
-  bool takeState() {
-    bool got = false;
-    while (state_sub_.take(state_in_)) {
-      status_.countReceived();
-      if (state_in_.robot.view() != setup_.robot) {
-        reject("joint_state: robot \"" + state_in_.robot.str() + "\", expected \"" + setup_.robot + "\"");
-        continue;
-      }
-      if (!tr::validate(state_in_, n_, &why_)) {
-        reject("joint_state: " + why_);
-        continue;
-      }
-      state_ = state_in_;
-      got = true;
-      if (lockstep_) break;
-    }
-    return got;
-  }
+
+  bool takeState() { return takeJointState(state_sub_, setup_, status_, state_in_, state_, lockstep_); }
 
   // Real time: when the bridge's supervisor stops the robot (controller lost, limit, operator), the old
   // trajectory is dropped and the setpoint holds where the robot came to rest, so a restarted controller
@@ -231,13 +204,9 @@ class TrajectoryService {
     return {};
   }
 
-  void reject(const std::string& why) {
-    status_.countRejected(why);
-    if (status_.rejected() <= 10 || status_.rejected() % 1000 == 0)
-      spdlog::warn("rejected ({} so far): {}", status_.rejected(), why);
-  }
+  void reject(const std::string& why) { status_.reject(why); }
 
-  std::int64_t exit_seen_ns_ = 0;
+  LockstepEnd lockstep_end_;
   const ServiceSetup& setup_;
   std::unique_ptr<tr::Participant> participant_;
   StatusReporter status_;
