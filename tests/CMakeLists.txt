@@ -141,6 +141,15 @@ rmc_lockstep_test(start_order.estimator_first_mixed planar2_adaptive_slotine_li.
                   LAUNCH --dds fastdds --dds-estimator cyclonedds --start-order estimator,controller,bridge,trajectory
                   --start-delay 0.4 SETS duration_s=1)
 
+# Every one of the 24 start orders (domain 133).
+add_test(NAME dds.lockstep.every_start_order
+  COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
+          -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/planar2_adaptive_slotine_li.yaml
+          "-DLAUNCH_ARGS=--domain;133;--loopback;--dds;cyclonedds;--dds-bridge;fastdds"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/every_start_order -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/every_start_order.cmake)
+set_tests_properties(dds.lockstep.every_start_order PROPERTIES LABELS "dds;multiprocess" TIMEOUT 900
+                     FIXTURES_REQUIRED dds_shm)
+
 # Real-time multi-process tests (kill -9, hot standby, garbage): timing-sensitive, so they run alone.
 add_executable(rmc_test_realtime dds/realtime_test.cpp)
 target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
