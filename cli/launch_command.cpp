@@ -168,7 +168,6 @@ int runLaunch(const LaunchOptions& o) {
   try {
     participant = tr::makeParticipant(setup.participant);
     recorder = std::make_unique<svc::Recorder>(*participant, setup);
-    recorder->announce();
   } catch (const std::exception& e) {
     logger->error("recorder: {}", e.what());
     ++failures;
@@ -194,7 +193,12 @@ int runLaunch(const LaunchOptions& o) {
       }
     }
   };
+  bool announced = false;
   while (failures == 0 && !svc::stopRequested()) {
+    if (recorder && !announced && recorder->inputsMatched()) {
+      recorder->announce();
+      announced = true;
+    }
     if (recorder) recorder->poll();
     reap();
     if (bridge_done && (!lockstep || !recorder || recorder->complete())) break;

@@ -59,6 +59,11 @@ Recorder::Recorder(tr::Participant& participant, const ServiceSetup& setup)
 
 Recorder::~Recorder() = default;
 
+bool Recorder::inputsMatched() const {
+  return state_sub_.matched() >= 1 && setpoint_sub_.matched() >= 1 && command_sub_.matched() >= 1 &&
+         diagnostics_sub_.matched() >= 1 && (!has_estimator_ || estimate_sub_.matched() >= 1);
+}
+
 void Recorder::announce() { status_.setState(tr::service_state::kRunning, "recording"); }
 
 void Recorder::finish() {

@@ -20,6 +20,10 @@ class Recorder {
  public:
   Recorder(tr::Participant& participant, const ServiceSetup& setup);
   ~Recorder();
+  // Every input reader has discovered its writer. A volatile reader that discovers a writer late does not get
+  // the samples written before (Cyclone starts it at the writer's current sample), so the recorder announces
+  // itself only then: the lockstep bridge waits for that announcement before step 0.
+  bool inputsMatched() const;
   void announce();                 // status RUNNING (the lockstep bridge waits for it)
   void poll();                     // takes everything that arrived
   bool complete() const;           // every row of the run is there (lockstep: required)
