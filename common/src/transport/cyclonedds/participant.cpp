@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -77,7 +78,13 @@ class DomainRegistry {
     if (inserted) {
       domain.config = config;
       if (!config.empty()) {
-        const dds_entity_t created = dds_create_domain(static_cast<dds_domainid_t>(domain_id), config.c_str());
+        // Cyclone binds a random unicast port; on a busy machine it is occasionally taken by another process
+        // ("failed to bind ... address in use"): try again a few times before giving up.
+        dds_entity_t created = dds_create_domain(static_cast<dds_domainid_t>(domain_id), config.c_str());
+        for (int attempt = 1; attempt < 5 && created < 0 && created != DDS_RETCODE_PRECONDITION_NOT_MET; ++attempt) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20 * attempt));
+          created = dds_create_domain(static_cast<dds_domainid_t>(domain_id), config.c_str());
+        }
         if (created > 0) {
           domain.handle = created;
         } else if (created == DDS_RETCODE_PRECONDITION_NOT_MET) {
