@@ -221,7 +221,6 @@ class BridgeService {
       driver.deactivate();
       return false;
     }
-    have_first_measurement_ = true;
     return true;
   }
 
@@ -278,6 +277,7 @@ class BridgeService {
              tr::supervisor::name(supervisor_->state()) + "): " + last_event_detail_);
         return 7;
       }
+      last_step_ = k;
       status_.setLastStep(k);
       status_.publish();
     }
@@ -308,8 +308,11 @@ class BridgeService {
       takeRequests(k);
       checkCommandStreamEvents(k);
       if (!applyCycle(k, static_cast<double>(k) * setup_.period_s, have)) return 5;
+      last_step_ = k;
       status_.setLastStep(k);
-      status_.setDeadlineMisses(static_cast<std::uint32_t>(missed_cycles_));
+      // DDS requested-deadline misses (2 T) of torque_command; cycles without a command are the local watchdog.
+      status_.setDeadlineMisses(static_cast<std::uint32_t>(command_sub_.status().deadline_missed));
+      status_.setWatchdogTrips(static_cast<std::uint32_t>(missed_cycles_));
       status_.publish();
       sleepUntilNs(cycle_ns + period_ns);
     }
@@ -426,8 +429,6 @@ class BridgeService {
     if (e.kind == tr::EventKind::kLivelinessChanged) {
       alive_writers_.store(e.count);
       liveliness_events_.fetch_add(1);
-    } else if (e.kind == tr::EventKind::kDeadlineMissed) {
-      deadline_events_.fetch_add(1);
     }
   }
 
@@ -437,8 +438,6 @@ class BridgeService {
       seen_liveliness_events_ = liveliness;
       if (alive_writers_.load() == 0 && supervisor_->state() == tr::supervisor::kActive) supervisor_->livelinessLost(k);
     }
-    // DDS deadline misses are counted; the stop itself is the supervisor's command timeout (see above).
-    seen_deadline_events_ = deadline_events_.load();
   }
 
   void publishSupervisorEvents() {
@@ -487,7 +486,7 @@ class BridgeService {
 
   tr::SafetyEvent& shutdownEvent() {
     event_.session = session_;
-    event_.step = status_last_step_;
+    event_.step = last_step_;
     event_.from_state = supervisor_->state();
     event_.to_state = supervisor_->state();
     event_.reason = tr::reason::kShutdown;
@@ -543,13 +542,13 @@ class BridgeService {
   std::string last_event_detail_;
   std::vector<std::int64_t> latency_ns_;
   std::atomic<std::int32_t> alive_writers_{0};
-  std::atomic<std::int64_t> liveliness_events_{0}, deadline_events_{0};
-  std::int64_t seen_liveliness_events_ = 0, seen_deadline_events_ = 0;
-  std::int64_t command_arrival_ns_ = 0, missed_cycles_ = 0, stale_ = 0, status_last_step_ = -1;
+  std::atomic<std::int64_t> liveliness_events_{0};
+  std::int64_t seen_liveliness_events_ = 0;
+  std::int64_t command_arrival_ns_ = 0, missed_cycles_ = 0, stale_ = 0, last_step_ = -1;
   std::int64_t cycle_step_ = -1, strongest_seen_step_ = -100;
   std::int32_t strongest_strength_ = -1;
   std::uint32_t session_ = 0;
-  bool lockstep_ = false, have_first_measurement_ = false, supervisor_clamped_ = false, have_command_ = false;
+  bool lockstep_ = false, supervisor_clamped_ = false, have_command_ = false;
 };
 
 }  // namespace

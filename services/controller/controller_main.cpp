@@ -181,7 +181,6 @@ class ControllerService {
     spdlog::info("following bridge session {:08x}", session);
     session_ = session;
     status_.setSession(session);
-    have_setpoint_ = false;
     reset_done_ = false;
     estimate_ = initial_estimate_;
     applied_estimate_step_ = -2;
@@ -364,7 +363,7 @@ class ControllerService {
   std::uint32_t session_ = 0;
   std::int64_t applied_estimate_step_ = -2;
   std::int64_t dropped_ = 0;
-  bool lockstep_ = false, pending_ = false, reset_done_ = false, have_setpoint_ = false, holding_ = false,
+  bool lockstep_ = false, pending_ = false, reset_done_ = false, holding_ = false,
        degraded_ = false;
 };
 
