@@ -1,0 +1,54 @@
+# ctest driver: rmc launch --realtime at 1 kHz without and with DDS Security (same vendor, same scenario, one
+# after the other), prints both state->command latencies side by side and checks that the secured loop meets
+# its deadlines. Arguments: -DRMC=... -DVENDOR=fastdds|cyclonedds -DDOMAIN=N -DKEYSTORE=dir -DSCENARIO=...
+# -DOUT=dir [-DDURATION=s] [-DMAX_MISSED_PERMILLE=20] [-DMAX_P99_US=900]
+# The bound on misses is loose on purpose: this runs on a shared 2-core machine next to other builds.
+if(NOT DURATION)
+  set(DURATION 6)
+endif()
+if(NOT MAX_MISSED_PERMILLE)
+  set(MAX_MISSED_PERMILLE 20)
+endif()
+if(NOT MAX_P99_US)
+  set(MAX_P99_US 900)   # the bridge waits for a command up to 0.9 T after the state
+endif()
+file(MAKE_DIRECTORY ${OUT})
+set(summary "")
+foreach(run unsecured secured)
+  set(extra)
+  if(run STREQUAL "secured")
+    set(extra --security --keystore ${KEYSTORE})
+  endif()
+  execute_process(COMMAND ${RMC} launch ${SCENARIO} --realtime --dds ${VENDOR} --domain ${DOMAIN} --loopback
+                          --set duration_s=${DURATION} ${extra} --out ${OUT}/${run}.csv
+                  RESULT_VARIABLE result OUTPUT_VARIABLE output ERROR_VARIABLE error TIMEOUT 120)
+  message("---- ${VENDOR} ${run}:\n${output}")
+  if(NOT result EQUAL 0)
+    message(FATAL_ERROR "rmc launch (${run}) failed (${result}):\n${error}")
+  endif()
+  string(REGEX MATCH "state->command latency \\[us\\]: median ([0-9.]+), p99 ([0-9.]+), p99.9 ([0-9.]+), max ([0-9.]+); steps without a command \\(after the first\\) ([0-9]+)"
+         line "${output}")
+  if(NOT line)
+    message(FATAL_ERROR "rmc launch (${run}) printed no latency line:\n${output}\n${error}")
+  endif()
+  set(median_${run} ${CMAKE_MATCH_1})
+  set(p99_${run} ${CMAKE_MATCH_2})
+  set(missed_${run} ${CMAKE_MATCH_5})
+  string(REGEX MATCH "run: [^,]*, real time, ([0-9]+) steps" steps_line "${output}")
+  set(steps_${run} ${CMAKE_MATCH_1})
+  if(NOT steps_${run})
+    message(FATAL_ERROR "rmc launch (${run}) printed no step count:\n${output}")
+  endif()
+  string(APPEND summary "${VENDOR} ${run}: median ${median_${run}} us, p99 ${p99_${run}} us, steps without a command ${missed_${run}} of ${steps_${run}}\n")
+endforeach()
+message("==== state->command latency, ${VENDOR}, 1 kHz (noisy shared machine):\n${summary}")
+file(WRITE ${OUT}/latency_summary.txt "${summary}")
+# Deadlines: the secured loop answers the state within the bridge's window at p99, and at most
+# MAX_MISSED_PERMILLE steps per thousand go without a command.
+math(EXPR allowed "${steps_secured} * ${MAX_MISSED_PERMILLE} / 1000")
+if(missed_secured GREATER allowed)
+  message(FATAL_ERROR "${VENDOR} secured: ${missed_secured} of ${steps_secured} steps without a command (allowed ${allowed})")
+endif()
+if(p99_secured GREATER MAX_P99_US)
+  message(FATAL_ERROR "${VENDOR} secured: p99 state->command latency ${p99_secured} us > ${MAX_P99_US} us")
+endif()
