@@ -5,10 +5,11 @@ add_executable(rmc
   sim_command.cpp
   topic_command.cpp
   launch_command.cpp
+  manifest.cpp
   goal_command.cpp
 )
 target_link_libraries(rmc PRIVATE rmc::dynamics rmc::control rmc::sim rmc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
-  rmc_service_common rmc::transport_all)
+  rmc_service_common rmc::transport_all yaml-cpp)
 target_compile_definitions(rmc PRIVATE RMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The services are started from the directory of `rmc` (build/bin/rmc-<service>).
 add_dependencies(rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)

@@ -158,3 +158,33 @@ target_include_directories(rmc_test_realtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
 gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)
+
+# ---- deploy (helper L) begin
+# Deployment: manifests (rmc launch --manifest), supervision, install step and systemd units. DDS domains 231-232
+# (tests/transport/README.md: spare range).
+add_executable(rmc_test_launch_manifest cli/launch_manifest_test.cpp)
+target_link_libraries(rmc_test_launch_manifest PRIVATE rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_launch_manifest PRIVATE ${RMC_TEST_DEFINITIONS})
+target_include_directories(rmc_test_launch_manifest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+add_dependencies(rmc_test_launch_manifest rmc)
+gtest_discover_tests(rmc_test_launch_manifest DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 120 LABELS deploy)
+add_test(NAME deploy.manifest_lockstep_equals_sim
+  COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DMANIFEST=${PROJECT_SOURCE_DIR}/deploy/manifests/one_host_lockstep.yaml
+          -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/planar2_adaptive_slotine_li.yaml "-DLAUNCH_ARGS=--domain;231"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deploy/manifest_lockstep -P ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifest_lockstep.cmake)
+set_tests_properties(deploy.manifest_lockstep_equals_sim PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 300
+                     RUN_SERIAL TRUE FIXTURES_REQUIRED dds_shm)
+add_executable(rmc_test_launch_supervision deploy/launch_supervision_test.cpp)
+target_link_libraries(rmc_test_launch_supervision PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_launch_supervision PRIVATE ${RMC_TEST_DEFINITIONS})
+add_dependencies(rmc_test_launch_supervision rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+gtest_discover_tests(rmc_test_launch_supervision DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "deploy;dds;multiprocess" FIXTURES_REQUIRED dds_shm)
+add_test(NAME deploy.two_launches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/two_launches_test.sh ${PROJECT_SOURCE_DIR}
+                                         $<TARGET_FILE:rmc> 232)
+set_tests_properties(deploy.two_launches PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 400 RUN_SERIAL TRUE
+                     FIXTURES_REQUIRED dds_shm)
+add_test(NAME deploy.install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(deploy.install PROPERTIES LABELS deploy SKIP_RETURN_CODE 77 TIMEOUT 120)
+# ---- deploy (helper L) end
