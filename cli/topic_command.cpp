@@ -50,6 +50,12 @@ struct TopicOptions {
   double wait_s = 1.5;       // list: discovery time
   double window_s = 1.0;     // hz
   double deadline_ms = -1.0;  // hz: -1 = the real-time QoS table's deadline of the topic
+  std::vector<std::string> peers;   // --peer: unicast discovery (docs/deployment.md)
+  std::string interface_address;    // --interface
+  std::string discovery_server;     // --discovery-server IP:PORT (Fast DDS)
+  bool security = false;            // --security (env RMC_SECURITY_ENABLE)
+  std::string keystore;             // --keystore (env RMC_SECURITY_KEYSTORE)
+  std::string enclave;              // --enclave (env RMC_SECURITY_ENCLAVE), default /rmc/observer
 };
 
 // What the common flags and the environment resolve to.
@@ -183,6 +189,24 @@ std::string resolveSetup(const TopicOptions& o, bool needs_topic, WatchSetup& se
   setup.participant.domain_id = domain;
   setup.participant.loopback_only = o.loopback || envFlag("RMC_DDS_LOOPBACK");
   setup.participant.name = "rmc/" + setup.robot + "/rmc-topic";
+  setup.participant.peers = o.peers;
+  setup.participant.interface_address = o.interface_address;
+  setup.participant.fastdds_discovery_server = o.discovery_server;
+  bool security = o.security || envFlag("RMC_SECURITY_ENABLE");
+  if (security) {
+    std::string keystore = o.keystore, enclave = o.enclave;
+    if (const char* env = std::getenv("RMC_SECURITY_KEYSTORE"); keystore.empty() && env) keystore = env;
+    if (const char* env = std::getenv("RMC_SECURITY_ENCLAVE"); enclave.empty() && env) enclave = env;
+    if (enclave.empty()) enclave = "/rmc/observer";
+    if (keystore.empty()) return "--security: expected --keystore DIR (or RMC_SECURITY_KEYSTORE)";
+    try {
+      setup.participant.security = tr::securityFilesFromKeystore(keystore, enclave);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+  }
+  if (const std::vector<std::string> errors = tr::checkNetworkOptions(setup.participant); !errors.empty())
+    return errors.front();
   return {};
 }
 
@@ -626,6 +650,13 @@ void addCommonOptions(CLI::App& command, TopicOptions& o, std::vector<CLI::Optio
   command.add_flag("--lockstep", o.lockstep,
                    "watch a lockstep run: reliable reader, lockstep QoS table (default: real-time table)");
   command.add_flag("--json", o.json, "one JSON object per line");
+  command.add_option("--peer", o.peers, "unicast discovery peer IPv4 address (repeatable or A,B; every host)")
+      ->delimiter(',');
+  command.add_option("--interface", o.interface_address, "IPv4 address of the network interface DDS uses");
+  command.add_option("--discovery-server", o.discovery_server, "Fast DDS discovery server IP:PORT");
+  command.add_flag("--security", o.security, "DDS Security on (env RMC_SECURITY_ENABLE=1)");
+  command.add_option("--keystore", o.keystore, "keystore directory (env RMC_SECURITY_KEYSTORE)");
+  command.add_option("--enclave", o.enclave, "identity in the keystore (default /rmc/observer)");
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ target_link_libraries(rmc_sim PUBLIC rmc::control rmc::dynamics PRIVATE rmc_warn
 add_library(rmc_transport
   src/transport/messages.cpp
   src/transport/topics.cpp
+  src/transport/participant_options.cpp
   src/transport/qos_table.cpp
   src/transport/inprocess.cpp)
 add_library(rmc::transport ALIAS rmc_transport)

@@ -8,6 +8,13 @@ transport:
   fastdds_shared_memory: false   # Fast DDS shared-memory transport + data sharing (off: kill -9 of a peer stalls 2.9 SHM ports)
   estimate_deadline_periods: 10  # the estimate is stale after N control periods -> controller DEGRADED (nominal model)
   lockstep_step_timeout_s: 10    # lockstep: a step that does not complete in this time ends the run with an error
+  peers: []                      # unicast discovery: IPv4 address of every host (this one too); multicast off (--peer)
+  interface: ""                  # IPv4 address of the interface DDS uses, e.g. the robot network's (--interface)
+  fastdds_discovery_server: ""   # Fast DDS only: IP:PORT of `fastdds discovery -i 0 -l IP -p PORT` (--discovery-server)
+  security:                      # DDS Security (docs/deployment.md, deploy/security/README.md)
+    enabled: false               # --security, env RMC_SECURITY_ENABLE=1; single-vendor deployments only
+    keystore: ""                 # keystore from deploy/security/rmc-keystore create (relative: to this file) (--keystore)
+    enclave: ""                  # identity in the keystore; empty = /rmc/<role> (--enclave)
   qos:                           # per-topic overrides of the QoS table (docs/transport-design.md (c)), e.g.
     torque_command:              # reliability, durability, history, depth, max_samples, deadline_ms,
       deadline_ms: 2             # liveliness_ms, watchdog_ms, ownership, max_blocking_ms

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -61,6 +62,15 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s");
+  app.add_option("--peer", o.peers, "Unicast discovery peer: IPv4 address of a host of the deployment (repeatable; "
+                                     "list every host, this one too; or A,B); multicast discovery off")
+      ->delimiter(',');
+  app.add_option("--interface", o.interface_address, "IPv4 address of the network interface DDS uses");
+  app.add_option("--discovery-server", o.discovery_server,
+                 "Fast DDS: client of the discovery server at IP:PORT (fastdds discovery -i 0 -l IP -p PORT)");
+  app.add_flag("--security", o.security, "DDS Security on (needs --keystore; env RMC_SECURITY_ENABLE=1)");
+  app.add_option("--keystore", o.keystore, "DDS Security keystore (deploy/security/rmc-keystore create; env RMC_SECURITY_KEYSTORE)");
+  app.add_option("--enclave", o.enclave, "Security identity in the keystore, e.g. /rmc/bridge (default /rmc/<role>; env RMC_SECURITY_ENCLAVE)");
 }
 
 const char* roleName(std::uint8_t role) { return tr::role::name(role); }
@@ -128,6 +138,12 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   // survivors (> 10 ms without commands) or stopped discovering restarted participants (tests/dds). UDP on
   // loopback has about the same latency here.
   bool loopback = false, shared_memory = false;
+  std::vector<std::string> peers;
+  std::string interface_address, discovery_server, keystore, enclave;
+  bool security = false;
+  // Paths in the config file are relative to the config file.
+  const std::filesystem::path config_directory =
+      options.config.empty() ? std::filesystem::path() : std::filesystem::path(options.config).parent_path();
   auto where = [&](const std::string& key) { return config_name + ": transport." + key; };
   if (transport && transport.IsMap()) {
     for (const auto& entry : transport) {
@@ -144,9 +160,37 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
         } else if (key == "lockstep_step_timeout_s") {
           setup.qos_settings.lockstep_step_timeout_s = value.as<double>();
           if (!(setup.qos_settings.lockstep_step_timeout_s > 0)) errors.push_back(where(key) + ": expected a number > 0");
+        } else if (key == "peers") {
+          if (!value.IsSequence() && !value.IsNull()) errors.push_back(where(key) + ": expected a list of IPv4 addresses");
+          else if (value.IsSequence())
+            for (const auto& peer : value) peers.push_back(peer.as<std::string>());
+        } else if (key == "interface") {
+          interface_address = value.IsNull() ? "" : value.as<std::string>();
+        } else if (key == "fastdds_discovery_server") {
+          discovery_server = value.IsNull() ? "" : value.as<std::string>();
+        } else if (key == "security") {
+          if (!value.IsMap()) {
+            errors.push_back(where(key) + ": expected a map with enabled, keystore, enclave");
+          } else {
+            for (const auto& item : value) {
+              const std::string name = item.first.as<std::string>();
+              try {
+                if (name == "enabled") security = item.second.as<bool>();
+                else if (name == "keystore") {
+                  keystore = item.second.IsNull() ? "" : item.second.as<std::string>();
+                  if (!keystore.empty() && std::filesystem::path(keystore).is_relative())
+                    keystore = (config_directory / keystore).string();
+                } else if (name == "enclave") enclave = item.second.IsNull() ? "" : item.second.as<std::string>();
+                else errors.push_back(where("security." + name) + ": unknown key, expected enabled, keystore or enclave");
+              } catch (const YAML::Exception&) {
+                errors.push_back(where("security." + name) + ": wrong type");
+              }
+            }
+          }
         } else if (key != "qos")
           errors.push_back(where(key) + ": unknown key, expected dds, domain, loopback_only, fastdds_shared_memory, "
-                                        "estimate_deadline_periods, lockstep_step_timeout_s or qos");
+                                        "estimate_deadline_periods, lockstep_step_timeout_s, peers, interface, "
+                                        "fastdds_discovery_server, security or qos");
       } catch (const YAML::Exception&) {
         errors.push_back(where(key) + ": wrong type (\"" + (value.IsScalar() ? value.Scalar() : "a map or list") + "\")");
       }
@@ -160,6 +204,38 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   if (!options.dds.empty()) backend = options.dds;
   if (options.domain >= 0) domain = options.domain;
   if (options.loopback) loopback = true;
+  envFlag("RMC_SECURITY_ENABLE", security);
+  if (const char* env = std::getenv("RMC_SECURITY_KEYSTORE"); env && *env) keystore = env;
+  if (const char* env = std::getenv("RMC_SECURITY_ENCLAVE"); env && *env) enclave = env;
+  if (!options.peers.empty()) peers = options.peers;
+  if (!options.interface_address.empty()) interface_address = options.interface_address;
+  if (!options.discovery_server.empty()) discovery_server = options.discovery_server;
+  if (options.security) security = true;
+  if (!options.keystore.empty()) keystore = options.keystore;
+  if (!options.enclave.empty()) enclave = options.enclave;
+  if (enclave.empty()) enclave = std::string("/rmc/") + roleName(role);
+  setup.participant.backend = backend;
+  setup.participant.loopback_only = loopback;
+  setup.participant.peers = peers;
+  setup.participant.interface_address = interface_address;
+  setup.participant.fastdds_discovery_server = discovery_server;
+  setup.participant.name = setup.instance;
+  for (std::string& e : tr::checkNetworkOptions(setup.participant)) errors.push_back(e);
+  if (security) {
+    if (backend == "inprocess") {
+      errors.push_back("--security: the inprocess transport has no DDS security; use --dds fastdds or cyclonedds");
+    } else if (keystore.empty()) {
+      errors.push_back("--security: no keystore; expected --keystore DIR, transport.security.keystore or "
+                       "RMC_SECURITY_KEYSTORE (create one with deploy/security/rmc-keystore create DIR)");
+    } else {
+      try {
+        setup.participant.security = tr::securityFilesFromKeystore(keystore, enclave);
+      } catch (const std::exception& e) {
+        errors.push_back(e.what());
+      }
+    }
+  }
+  setup.security_enclave = security ? enclave : std::string();
   bool valid_backend = false;
   std::string names;
   for (const std::string& b : tr::availableBackends()) {

@@ -42,6 +42,13 @@ struct CommonOptions {
   std::string name;                   // --name instance name (default: the role)
   std::string log_level = "info";     // --log-level trace|debug|info|warn|error|off
   double duration_s = -1.0;           // --duration override of scenario.duration_s (real time)
+  // Deployment across hosts (docs/deployment.md): flags override transport.* of the config file.
+  std::vector<std::string> peers;     // --peer ADDR (repeatable): unicast discovery, multicast off
+  std::string interface_address;      // --interface ADDR
+  std::string discovery_server;       // --discovery-server IP:PORT (Fast DDS)
+  bool security = false;              // --security (env RMC_SECURITY_ENABLE=1)
+  std::string keystore;               // --keystore DIR (env RMC_SECURITY_KEYSTORE)
+  std::string enclave;                // --enclave /rmc/NAME (env RMC_SECURITY_ENCLAVE); default /rmc/<role>
 };
 
 void addCommonOptions(CLI::App& app, CommonOptions& options);
@@ -59,6 +66,7 @@ struct ServiceSetup {
   YAML::Node config;                  // the whole config file (empty map when none)
   std::string config_name = "config"; // its path, for messages
   YAML::Node section;                 // the service's own section (config[role name])
+  std::string security_enclave;       // the enclave when DDS Security is on (empty: off)
   std::uint64_t config_hash = 0;      // FNV-1a of scenario file text + overrides (lockstep: all must agree)
   double period_s = 1e-3;             // 1.0 / scenario.rate_hz
   long steps = 0;                     // scenario.steps() (or --duration)

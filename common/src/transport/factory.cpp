@@ -19,6 +19,11 @@ std::vector<std::string> availableBackends() {
 std::unique_ptr<Participant> makeParticipant(const ParticipantOptions& options) {
   if (options.domain_id < 0 || options.domain_id > 232)
     throw std::invalid_argument("DDS domain id: expected 0..232, got " + std::to_string(options.domain_id));
+  if (const std::vector<std::string> errors = checkNetworkOptions(options); !errors.empty()) {
+    std::string text;
+    for (const std::string& error : errors) text += (text.empty() ? "" : "\n") + error;
+    throw std::invalid_argument(text);
+  }
 #if RMC_WITH_FASTDDS
   if (options.backend == "fastdds") return makeFastDdsParticipant(options);
 #endif

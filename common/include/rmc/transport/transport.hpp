@@ -139,6 +139,24 @@ class RawReader {
   virtual ReaderStatus status() const = 0;
 };
 
+// DDS Security (OMG DDS Security 1.1 builtin plugins: PKI-DH authentication, signed permissions, AES-GCM-GMAC).
+// Absolute paths of one identity's files, e.g. from an SROS2-layout keystore (deploy/security/rmc-keystore):
+// <keystore>/enclaves/<enclave>/{identity_ca.cert.pem,cert.pem,key.pem,permissions_ca.cert.pem,governance.p7s,
+// permissions.p7s}. All empty = security off.
+struct SecurityFiles {
+  std::string identity_ca;
+  std::string identity_certificate;
+  std::string private_key;
+  std::string permissions_ca;
+  std::string governance;
+  std::string permissions;
+  bool enabled() const { return !identity_certificate.empty(); }
+};
+
+// The six files of `enclave` (e.g. "/rmc/bridge") in an SROS2-layout keystore. Throws std::runtime_error naming
+// the keystore, the enclave and every missing file.
+SecurityFiles securityFilesFromKeystore(const std::string& keystore, const std::string& enclave);
+
 struct ParticipantOptions {
   std::string backend = "cyclonedds";  // cyclonedds | fastdds | inprocess
   int domain_id = 0;                // 0..232
@@ -147,7 +165,21 @@ struct ParticipantOptions {
   bool fastdds_shared_memory = true;  // Fast DDS shared-memory transport and data sharing
   std::uint32_t fastdds_initial_announcements = 20;
   std::string cyclonedds_config;    // XML; empty = built-in default (or CYCLONEDDS_URI)
+  // Unicast discovery: IPv4 addresses of every host of the deployment (this one included). Non-empty: multicast
+  // discovery is off and participants announce themselves to these addresses, on the well-known ports of
+  // participant indices 0..kMaxParticipantsPerHost-1.
+  std::vector<std::string> peers;
+  std::string interface_address;    // IPv4 address of the interface DDS uses; empty = the vendor's choice
+  std::string fastdds_discovery_server;  // "IP:PORT" of `fastdds discovery -i 0`: Fast DDS client mode
+  SecurityFiles security;
 };
+inline constexpr int kMaxParticipantsPerHost = 32;  // per domain and host, for unicast discovery
+
+// Checks the network options: IPv4 dotted quads, "IP:PORT" with port 1..65535, the discovery server only with
+// fastdds, no peers together with loopback_only. Returns one message per problem (empty: valid).
+std::vector<std::string> checkNetworkOptions(const ParticipantOptions& options);
+// "A.B.C.D:PORT" -> host, port; false unless host is IPv4 and port 1..65535.
+bool splitHostPort(const std::string& text, std::string& host, int& port);
 
 class Participant {
  public:

@@ -29,6 +29,50 @@ constexpr const char* kLoopbackConfig =
     "<NetworkInterface name=\"lo\" multicast=\"true\"/>"
     "</Interfaces></General></Domain></CycloneDDS>";
 
+// Unicast discovery / a chosen interface. Peers: multicast off, a fixed participant index per process so peers
+// can be probed on the well-known ports of indices 0..kMaxParticipantsPerHost-1 (Fast DDS uses the same ports).
+std::string networkConfig(const ParticipantOptions& options) {
+  std::string xml = "<CycloneDDS><Domain Id=\"any\"><General>";
+  if (!options.interface_address.empty()) {
+    xml += "<Interfaces><NetworkInterface address=\"" + options.interface_address + "\"";
+    if (!options.peers.empty()) xml += " multicast=\"false\"";
+    xml += "/></Interfaces>";
+  }
+  if (!options.peers.empty()) xml += "<AllowMulticast>false</AllowMulticast>";
+  xml += "</General>";
+  if (!options.peers.empty()) {
+    xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>" +
+           std::to_string(kMaxParticipantsPerHost - 1) + "</MaxAutoParticipantIndex><Peers>";
+    for (const std::string& peer : options.peers) xml += "<Peer address=\"" + peer + "\"/>";
+    xml += "</Peers></Discovery>";
+  }
+  return xml + "</Domain></CycloneDDS>";
+}
+
+// Builtin security plugins of the Debian build, per participant through QoS properties (dds-facts.md).
+void setSecurityProperties(dds_qos_t* qos, const SecurityFiles& files) {
+  const std::string libraries = "/usr/lib/x86_64-linux-gnu/libddsc0debian/";
+  auto file = [](const std::string& path) { return "file:" + path; };
+  const std::pair<const char*, std::string> properties[] = {
+      {"dds.sec.auth.library.path", libraries + "libdds_security_auth.so"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.crypto.library.path", libraries + "libdds_security_crypto.so"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", libraries + "libdds_security_ac.so"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.auth.identity_ca", file(files.identity_ca)},
+      {"dds.sec.auth.identity_certificate", file(files.identity_certificate)},
+      {"dds.sec.auth.private_key", file(files.private_key)},
+      {"dds.sec.access.permissions_ca", file(files.permissions_ca)},
+      {"dds.sec.access.governance", file(files.governance)},
+      {"dds.sec.access.permissions", file(files.permissions)},
+  };
+  for (const auto& [name, value] : properties) dds_qset_prop(qos, name, value.c_str());
+}
+
 [[noreturn]] void throwDdsError(const std::string& what, dds_return_t code) {
   throw std::runtime_error("Cyclone DDS: " + what + ": " + dds_strretcode(code) + " (" + std::to_string(code) + ")");
 }
@@ -146,8 +190,11 @@ class ParticipantCore {
   explicit ParticipantCore(const ParticipantOptions& options) : domain_id_(options.domain_id) {
     std::string config = options.cyclonedds_config;
     if (config.empty() && options.loopback_only) config = kLoopbackConfig;
+    if (config.empty() && (!options.peers.empty() || !options.interface_address.empty()))
+      config = networkConfig(options);
     QosPointer qos(dds_create_qos());
     if (!options.name.empty()) dds_qset_entity_name(qos.get(), options.name.c_str());
+    if (options.security.enabled()) setSecurityProperties(qos.get(), options.security);
     participant_ = DomainRegistry::instance().createParticipant(domain_id_, config, qos.get());
   }
   ParticipantCore(const ParticipantCore&) = delete;

@@ -2,7 +2,9 @@
 #include "participant.hpp"
 
 #include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include <chrono>
@@ -35,21 +37,79 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options)
   fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
   if (!options.name.empty()) qos.name(options.name);
   qos.wire_protocol().builtin.discovery_config.initial_announcements.count = options.fastdds_initial_announcements;
-  if (options.loopback_only || !options.fastdds_shared_memory) {
+  const bool unicast = !options.peers.empty();
+  if (options.loopback_only || !options.fastdds_shared_memory || unicast || !options.interface_address.empty()) {
     // Builtin transports are UDPv4 on every interface plus shared memory: replace them by what is asked for.
     qos.transport().use_builtin_transports = false;
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     if (options.loopback_only) udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    if (!options.interface_address.empty()) {
+      udp->interfaceWhiteList.emplace_back(options.interface_address);
+      // Participants on this host reach each other through loopback when peers name this host.
+      if (unicast) udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    }
+    // A peer locator without a port stands for the well-known ports of participant ids 0..range-1; Cyclone picks
+    // its participant index from the same port formula, so both vendors are covered.
+    udp->maxInitialPeersRange = static_cast<std::uint32_t>(kMaxParticipantsPerHost);
     qos.transport().user_transports.push_back(udp);
     if (options.fastdds_shared_memory)
       qos.transport().user_transports.push_back(
           std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   }
+  if (unicast) {
+    auto& builtin = qos.wire_protocol().builtin;
+    for (const std::string& peer : options.peers) {
+      eprosima::fastrtps::rtps::Locator_t locator;
+      eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
+      builtin.initialPeersList.push_back(locator);
+    }
+    // Multicast off: listen for discovery on a unicast locator only (port 0 = the well-known port of the
+    // participant id Fast DDS picks).
+    eprosima::fastrtps::rtps::Locator_t listen;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(listen, options.interface_address.empty() ? "0.0.0.0" : options.interface_address);
+    listen.port = 0;
+    builtin.metatrafficUnicastLocatorList.push_back(listen);
+    builtin.metatrafficMulticastLocatorList.clear();
+  }
+  if (!options.fastdds_discovery_server.empty()) {
+    std::string host;
+    int port = 0;
+    splitHostPort(options.fastdds_discovery_server, host, port);  // checked by checkNetworkOptions
+    eprosima::fastdds::rtps::RemoteServerAttributes server;
+    server.ReadguidPrefix(eprosima::fastdds::rtps::DEFAULT_ROS2_SERVER_GUIDPREFIX);  // `fastdds discovery -i 0`
+    eprosima::fastrtps::rtps::Locator_t locator;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, host);
+    locator.port = static_cast<std::uint32_t>(port);
+    server.metatrafficUnicastLocatorList.push_back(locator);
+    auto& discovery = qos.wire_protocol().builtin.discovery_config;
+    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    discovery.m_DiscoveryServers.push_back(server);
+  }
+  if (options.security.enabled()) {
+    // Builtin plugins (dds-facts.md): URIs are file:// + absolute path.
+    auto& properties = qos.properties().properties();
+    auto add = [&](const char* name, const std::string& value) { properties.emplace_back(name, value); };
+    auto file = [](const std::string& path) { return "file://" + path; };
+    add("dds.sec.auth.plugin", "builtin.PKI-DH");
+    add("dds.sec.auth.builtin.PKI-DH.identity_ca", file(options.security.identity_ca));
+    add("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(options.security.identity_certificate));
+    add("dds.sec.auth.builtin.PKI-DH.private_key", file(options.security.private_key));
+    add("dds.sec.access.plugin", "builtin.Access-Permissions");
+    add("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(options.security.permissions_ca));
+    add("dds.sec.access.builtin.Access-Permissions.governance", file(options.security.governance));
+    add("dds.sec.access.builtin.Access-Permissions.permissions", file(options.security.permissions));
+    add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
 
   participant_ = factory_->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
   if (participant_ == nullptr)
     throw std::runtime_error(domainText(domain_id_) + ": create_participant failed (participant \"" + options.name +
-                             "\")");
+                             "\")" +
+                             (options.security.enabled()
+                                  ? "; security is on: check the identity " + options.security.identity_certificate +
+                                        " (signed by " + options.security.identity_ca + ", not expired) and that " +
+                                        options.security.permissions + " grants its subject on this domain"
+                                  : std::string()));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
