@@ -41,14 +41,13 @@ foreach(vendor fastdds cyclonedds)
   endforeach()
 endforeach()
 
-# The secured loop: rmc launch --lockstep --security reproduces rmc sim byte for byte, per vendor (domain 230).
+# The secured loop: rmc launch --lockstep --security reproduces rmc sim byte for byte, per vendor (domain 230),
+# while an unauthenticated probe on the domain sees nothing and the observer identity sees the run.
 foreach(vendor fastdds cyclonedds)
   add_test(NAME security.lockstep.${vendor}
-    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
-            -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_adaptive_slotine_li.yaml
-            "-DLAUNCH_ARGS=--domain;230;--loopback;--dds;${vendor};--security;--keystore;${RMC_SECURITY_KEYSTORE}"
-            "-DSETS=duration_s=1" -DOUT=${RMC_SECURITY_DIR}/lockstep/${vendor}
-            -P ${PROJECT_SOURCE_DIR}/tests/dds/compare_lockstep.cmake)
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/secure_lockstep.sh $<TARGET_FILE:rmc_security_probe> $<TARGET_FILE:rmc>
+            ${vendor} 230 ${RMC_SECURITY_KEYSTORE} ${PROJECT_SOURCE_DIR}/config/scenarios/panda_adaptive_slotine_li.yaml
+            ${RMC_SECURITY_DIR}/lockstep/${vendor} duration_s=1)
   set_tests_properties(security.lockstep.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300
                        FIXTURES_REQUIRED "security_keystore;dds_shm" RESOURCE_LOCK rmc_dds_domain_230)
 endforeach()
@@ -61,5 +60,5 @@ foreach(vendor fastdds cyclonedds)
             -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_pick_and_place.yaml
             -DOUT=${RMC_SECURITY_DIR}/realtime/${vendor} -P ${CMAKE_CURRENT_SOURCE_DIR}/secure_realtime.cmake)
   set_tests_properties(security.realtime.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300
-                       RUN_SERIAL TRUE FIXTURES_REQUIRED "security_keystore;dds_shm")
+                       RUN_SERIAL TRUE FIXTURES_REQUIRED "security_keystore;dds_shm" RESOURCE_LOCK rmc_dds_domain_230)
 endforeach()

@@ -77,6 +77,10 @@ class Process {
       }
       std::this_thread::sleep_for(20ms);
     }
+    // Hung: its threads' stacks go into its log (diagnosis), then it is killed.
+    const std::string stacks = "gdb -p " + std::to_string(pid_) + " -batch -ex 'thread apply all bt' >> '" +
+                               log_.string() + "' 2>&1";
+    if (std::system(("command -v gdb >/dev/null && timeout 60 " + stacks).c_str()) != 0) {}
     ::kill(pid_, SIGKILL);
     waitpid(pid_, nullptr, 0);
     pid_ = -1;

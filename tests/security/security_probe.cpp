@@ -70,11 +70,13 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-// Deep best-effort readers without deadlines: the probe counts, it does not judge timing.
+// Deep readers that match the writers of either mode (no deadline, no liveliness lease): the probe counts, it
+// does not judge timing.
 tr::QosProfile watchQos(tr::TopicId topic) {
   tr::QosProfile q = tr::qosFor(topic, tr::Mode::kRealTime);
   if (q.reliability == tr::Reliability::kBestEffort) q.depth = std::max(q.depth, 64);
   q.deadline = tr::Nanoseconds(0);
+  q.liveliness_lease = tr::Nanoseconds(0);
   q.watchdog = tr::Nanoseconds(0);
   return q;
 }
