@@ -159,6 +159,13 @@ add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator r
 gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)
 
+# ---- security (helper S) begin
+# DDS Security: keystore tooling (deploy/security/rmc-keystore) and secured participants (label security).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/security/CMakeLists.txt)
+  add_subdirectory(security)
+endif()
+# ---- security (helper S) end
+
 # ---- deploy (helper L) begin
 # Deployment: manifests (rmc launch --manifest), supervision, install step and systemd units. DDS domains 231-232
 # (tests/transport/README.md: spare range).
