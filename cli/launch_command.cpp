@@ -332,6 +332,23 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
   const bool lockstep = setup.mode == tr::Mode::kLockstep;
   if (!plan.host.empty()) logger->info("host {}: {} processes; the run ends {}", plan.host, plan.processes.size(), plan.end_condition);
 
+  // This launch's own participant first: if it cannot be created (network, security), nothing is started.
+  std::unique_ptr<tr::Participant> participant;
+  std::unique_ptr<svc::Recorder> recorder;
+  std::unique_ptr<svc::StatusBoard> board;
+  int failures = 0;
+  if (plan.recorder || !plan.bridge_local) {
+    try {
+      participant = tr::makeParticipant(setup.participant);
+      if (plan.recorder) recorder = std::make_unique<svc::Recorder>(*participant, setup);
+      if (!plan.bridge_local) board = std::make_unique<svc::StatusBoard>(*participant, setup.robot, setup.qos[tr::TopicId::kStatus]);
+    } catch (const std::exception& e) {
+      logger->error("{}: {}; nothing was started", plan.recorder ? "recorder" : "status watcher", e.what());
+      std::filesystem::remove_all(log_dir);
+      return 1;
+    }
+  }
+
   std::vector<Child> children;
   children.reserve(plan.processes.size());
   auto start = [&](Child& c) {
@@ -351,21 +368,6 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
     start(children.back());
   }
 
-  std::unique_ptr<tr::Participant> participant;
-  std::unique_ptr<svc::Recorder> recorder;
-  std::unique_ptr<svc::StatusBoard> board;
-  int failures = 0;
-  if (plan.recorder || !plan.bridge_local) {
-    try {
-      participant = tr::makeParticipant(setup.participant);
-      if (plan.recorder) recorder = std::make_unique<svc::Recorder>(*participant, setup);
-      if (!plan.bridge_local) board = std::make_unique<svc::StatusBoard>(*participant, setup.robot, setup.qos[tr::TopicId::kStatus]);
-    } catch (const std::exception& e) {
-      logger->error("{}: {}", plan.recorder ? "recorder" : "status watcher", e.what());
-      ++failures;
-    }
-  }
-
   const double timeout_s = o.timeout_s > 0 ? o.timeout_s
                                            : (lockstep ? 600.0 : static_cast<double>(setup.steps) * setup.period_s + 60.0);
   const auto started = Clock::now();
@@ -377,7 +379,9 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
       c.running = false;
       const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
       if (stopping) {
-        if (!ok && !c.plan.ignore_stop_status) {
+        if (WIFSIGNALED(c.status) && WTERMSIG(c.status) == SIGTERM) {
+          logger->info("{} stopped (our SIGTERM came before it had set up its handlers)", c.plan.instance);
+        } else if (!ok && !c.plan.ignore_stop_status) {
           logger->error("{} failed: {} (log: {})", c.plan.instance, describeExit(c.status), c.log);
           ++failures;
         } else {
