@@ -456,7 +456,12 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
         if (b->state != tr::service_state::kExited) remote_bridge_seen = true;
         else if (remote_bridge_seen && !remote_bridge_exited) {
           remote_bridge_exited = true;
-          logger->info("the bridge on another host ({}) reports EXITED", b->host.c_str());
+          if (b->detail.view().rfind("exited with an error", 0) == 0) {
+            logger->error("the bridge on another host ({}) failed: {}", b->host.c_str(), b->detail.c_str());
+            ++failures;
+          } else {
+            logger->info("the bridge on another host ({}) reports EXITED", b->host.c_str());
+          }
         }
       }
       const bool complete = recorder && lockstep && recorder->complete();

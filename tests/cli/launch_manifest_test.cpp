@@ -339,6 +339,25 @@ TEST(LaunchManifest, ClassicLaunchRefusesSecurityAcrossVendorsAndDiscoveryServer
   EXPECT_TRUE(contains(d.out, "Fast DDS discovery server with Cyclone DDS participants (cyclonedds: controller)")) << d.out;
 }
 
+// The network and security flags of the classic launch reach every service (each picks its own enclave).
+TEST(LaunchManifest, ClassicLaunchForwardsNetworkAndSecurityFlagsToEveryService) {
+  const CommandResult help = runCommand(kRmc + " launch --help 2>&1");
+  if (!contains(help.out, "--peer") || !contains(help.out, "--security"))
+    GTEST_SKIP() << "rmc launch has no --peer / --security flags yet (services/common/service.cpp)";
+  const CommandResult r = launch(kScenarios + "planar2_pd_gravity.yaml --lockstep --domain 232 --peer 10.0.0.1 "
+                                              "--peer 10.0.0.2 --interface 10.0.0.1 --print");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  int lines = 0;
+  std::istringstream in(r.out);
+  std::string line;
+  while (std::getline(in, line)) {
+    ++lines;
+    EXPECT_TRUE(contains(line, "--peer 10.0.0.1 --peer 10.0.0.2 --interface 10.0.0.1 ")) << line;
+    EXPECT_FALSE(contains(line, "--enclave")) << line;
+  }
+  EXPECT_EQ(lines, 3) << r.out;   // bridge, trajectory, controller (pd_gravity has no estimator)
+}
+
 // The classic launch keeps its flags: --standby, --start-order (printed, nothing started).
 TEST(LaunchManifest, ClassicLaunchPrintsItsCommands) {
   const CommandResult r = launch(kScenarios + "planar2_adaptive_slotine_li.yaml --lockstep --loopback --domain 231 "
