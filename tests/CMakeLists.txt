@@ -182,6 +182,19 @@ add_test(NAME deploy.manifest_lockstep_equals_sim
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deploy/manifest_lockstep -P ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifest_lockstep.cmake)
 set_tests_properties(deploy.manifest_lockstep_equals_sim PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 300
                      RUN_SERIAL TRUE FIXTURES_REQUIRED dds_shm)
+add_test(NAME deploy.discovery_server_lockstep
+  COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DMANIFEST=${CMAKE_CURRENT_SOURCE_DIR}/deploy/discovery_server_lockstep.yaml
+          -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/planar2_adaptive_slotine_li.yaml "-DLAUNCH_ARGS=--domain;231"
+          "-DGONE=[f]ast-discovery-server -i 0 -l 127.0.0.1 -p 11931"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deploy/discovery_server_lockstep -P ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifest_lockstep.cmake)
+set_tests_properties(deploy.discovery_server_lockstep PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 300
+                     RUN_SERIAL TRUE FIXTURES_REQUIRED dds_shm)
+add_test(NAME deploy.unicast_lockstep
+  COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DMANIFEST=${CMAKE_CURRENT_SOURCE_DIR}/deploy/unicast_lockstep.yaml
+          -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/planar2_adaptive_slotine_li.yaml "-DLAUNCH_ARGS=--domain;232"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/deploy/unicast_lockstep -P ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifest_lockstep.cmake)
+set_tests_properties(deploy.unicast_lockstep PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 300
+                     RUN_SERIAL TRUE FIXTURES_REQUIRED dds_shm)
 add_executable(rmc_test_launch_supervision deploy/launch_supervision_test.cpp)
 target_link_libraries(rmc_test_launch_supervision PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
 target_compile_definitions(rmc_test_launch_supervision PRIVATE ${RMC_TEST_DEFINITIONS})
