@@ -159,6 +159,11 @@ add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator r
 gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)
 
+# ---- netns (helper N) begin
+# Two-host tests in network namespaces (robot, workstation) joined by a veth pair; network faults (label netns).
+add_subdirectory(netns)
+# ---- netns (helper N) end
+
 # ---- security (helper S) begin
 # DDS Security: keystore tooling (deploy/security/rmc-keystore) and secured participants (label security).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/security/CMakeLists.txt)

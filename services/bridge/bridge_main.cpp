@@ -479,7 +479,23 @@ class BridgeService {
     writeLatency();
     const char* verdict = code == 0 ? "exited" : "exited with an error";
     status_.setState(tr::service_state::kExited, std::string(verdict) + ": " + latencySummary());
-    status_.flush();
+    // The services that follow the bridge (and the recorder) end on this EXITED status, so every status reader
+    // must get it. A reader that lacks an earlier status sample gets it only once the writer's next heartbeat
+    // has repaired the gap (reliable, in order; Fast DDS 2.9 writers heartbeat every 3 s): seen across two
+    // hosts (tests/netns), where a Fast DDS bridge's EXITED reached some Cyclone readers only after 3 s, i.e.
+    // never, as the bridge had gone. So wait for the acknowledgments for up to 4 s, not one flush (0.5 s), or
+    // until every other service has exited (the reader of one that has exited never acknowledges).
+    const std::int64_t give_up_ns = tr::monotonicNs() + 4'000'000'000;
+    while (true) {
+      const std::int64_t begin_ns = tr::monotonicNs();
+      status_.flush();
+      if (tr::monotonicNs() - begin_ns < 400'000'000) break;   // acknowledged (flush waits 500 ms otherwise)
+      board_.poll();
+      bool followers_running = false;
+      for (const tr::ServiceStatus& s : board_.all())   // (their session may not be published yet)
+        followers_running |= s.service.view() != setup_.instance && s.state != tr::service_state::kExited;
+      if (!followers_running || tr::monotonicNs() > give_up_ns) break;
+    }
     events_.write(shutdownEvent());
     return code;
   }

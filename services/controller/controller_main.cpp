@@ -11,8 +11,12 @@
 //   Lockstep: the control-loop topics are reliable keep-all; step k runs on joint_state k, setpoint k and
 //   estimate k-1 exactly (scheme.hpp's timing contract), so the run equals `rmc sim`.
 //
-// Real time: a missing or stale estimate (older than N periods) -> the nominal model's estimate and status
-// DEGRADED; setpoints stop -> hold the last setpoint with zero velocity and acceleration.
+// Real time: a missing or stale estimate (none of the last N bridge steps, and none in our last N control steps:
+// an outage of joint_state itself does not age it) -> the nominal model's estimate and status DEGRADED; setpoints stop -> hold the last setpoint with zero velocity and acceleration (the measured position
+// while the bridge is not ACTIVE: it holds the robot there, and may re-arm on the next command). No joint_state for
+// joint_state's liveliness lease (50 ms; the bridge died, restarts, or the link is down) -> status DEGRADED
+// "no joint_state from the bridge" and no commands (they are clocked by joint_state); a joint_state again (the
+// same session after a link outage, or a restarted bridge's new session) -> RUNNING, commanding again.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -77,6 +81,8 @@ class ControllerService {
     diagnostics_.robot.assign(setup.robot);
     diagnostics_.service.assign(setup.instance);
     lockstep_ = setup.mode == tr::Mode::kLockstep;
+    const std::int64_t lease = setup.qos[tr::TopicId::kJointState].liveliness_lease.count();
+    bridge_timeout_ns_ = lease > 0 ? lease : 50'000'000;
   }
 
   int run() {
@@ -184,6 +190,8 @@ class ControllerService {
     reset_done_ = false;
     estimate_ = initial_estimate_;
     applied_estimate_step_ = -2;
+    last_state_step_ = -1;
+    rest_valid_ = false;
   }
 
   bool lockstepInputsReady() const {
@@ -213,6 +221,13 @@ class ControllerService {
       qd_d_.setZero();
       qdd_d_.setZero();
     }
+    // The robot at rest after a stop or an outage: remember where (see the stale setpoint below).
+    if (!lockstep_ && !rest_valid_ &&
+        (state_.supervisor_state != tr::supervisor::kActive || (last_state_step_ >= 0 && k - last_state_step_ > 20))) {
+      q_rest_ = q_;
+      rest_valid_ = true;
+    }
+    last_state_step_ = k;
     // Setpoint k (real time: the newest; stale -> hold its position with zero velocity).
     std::int64_t setpoint_step = -1;
     if (const tr::Setpoint* sp = ofSession(lockstep_ ? setpoints_.find(k) : setpoints_.newest())) {
@@ -220,6 +235,11 @@ class ControllerService {
       const bool stale = !lockstep_ && (k - sp->step) > 2;
       sp->q_d.copyTo(q_d_);
       if (stale) {
+        // After a stop or a joint_state gap (link outage), a stale setpoint is where the trajectory was when the
+        // stream stopped, not where the robot came to rest; the bridge may re-arm on this very command (its
+        // reactivate delay has passed during the outage), so until a fresh setpoint arrives aim at the
+        // position measured then, as the trajectory generator's protective-stop hold will, instead of jumping.
+        if (rest_valid_) q_d_ = q_rest_;
         qd_d_.setZero();
         qdd_d_.setZero();
         if (!holding_) spdlog::warn("setpoints stopped at step {}: holding q_d with zero velocity", sp->step);
@@ -228,6 +248,7 @@ class ControllerService {
         sp->qd_d.copyTo(qd_d_);
         sp->qdd_d.copyTo(qdd_d_);
         holding_ = false;
+        rest_valid_ = false;
       }
     }
     // Estimate k-1 (real time: the newest not newer than k-1; too old or none -> nominal model, DEGRADED).
@@ -247,6 +268,13 @@ class ControllerService {
           if (e->step != applied_estimate_step_) copyEstimate(*e, estimate_);
           applied_estimate_step_ = e->step;
           estimate_step = e->step;
+          steps_without_estimate_ = 0;
+        } else if (applied_estimate_step_ >= 0 && ++steps_without_estimate_ <= allowed) {
+          // None of the last N bridge steps, but the last one is at most N of our steps old: the joint_state
+          // stream itself was interrupted (link outage; the estimator does not adapt while the bridge is not
+          // ACTIVE either), so it is still the newest knowledge. Falling back to the nominal model here made
+          // the first commands after an outage jump (8.5 N m on panda with a payload, tests/netns).
+          estimate_step = applied_estimate_step_;
         } else if (k > allowed) {
           degraded = true;
           if (applied_estimate_step_ != kNominalStep) estimate_ = nominal_estimate_;
@@ -297,18 +325,44 @@ class ControllerService {
     if (diagnostics_pub_.write(diagnostics_)) status_.countPublished();
     status_.setLastStep(k);
 
-    if (degraded != degraded_) {
+    if (degraded != degraded_ || bridge_lost_) {
       degraded_ = degraded;
-      status_.setState(degraded ? tr::service_state::kDegraded : tr::service_state::kRunning,
-                       degraded ? "estimate missing or older than its deadline: using the nominal model"
-                                : "estimate back: running");
+      bridge_lost_ = false;
+      updateState();
     }
+  }
+
+  // RUNNING, or DEGRADED with the reason (the bridge's stream first: without it nothing is commanded).
+  void updateState() {
+    if (bridge_lost_) {
+      status_.setState(tr::service_state::kDegraded,
+                       "no joint_state from the bridge for " + std::to_string(bridge_timeout_ns_ / 1'000'000) +
+                           " ms (session " + hex(session_) + ", last step " + std::to_string(state_.step) +
+                           "): not commanding");
+    } else if (degraded_) {
+      status_.setState(tr::service_state::kDegraded, "estimate missing or older than its deadline: using the nominal model");
+    } else {
+      status_.setState(tr::service_state::kRunning, "running, following bridge session " + hex(session_));
+    }
+  }
+
+  static std::string hex(std::uint32_t v) {
+    char text[16];
+    std::snprintf(text, sizeof text, "%08x", v);
+    return text;
   }
 
   void housekeeping() {
     if (!lockstep_) {
       const std::int64_t now = tr::monotonicNs();
       state_sub_.watchdogExpired(now);
+      // The bridge's stream stopped (it died, restarts, or the link is down): say so; step() clears it.
+      if (!bridge_lost_ && session_ != 0 && state_sub_.sinceLastSampleNs(now) > bridge_timeout_ns_) {
+        bridge_lost_ = true;
+        spdlog::warn("no joint_state from the bridge for {} ms (session {:08x}, last step {}): not commanding",
+                     bridge_timeout_ns_ / 1'000'000, session_, state_.step);
+        updateState();
+      }
     }
     status_.setDeadlineMisses(static_cast<std::uint32_t>(state_sub_.status().deadline_missed +
                                                          setpoint_sub_.status().deadline_missed +
@@ -363,6 +417,12 @@ class ControllerService {
   std::uint32_t session_ = 0;
   std::int64_t applied_estimate_step_ = -2;
   std::int64_t dropped_ = 0;
+  Eigen::VectorXd q_rest_;                        // real time: measured after a stop / joint_state gap
+  bool rest_valid_ = false;
+  std::int64_t last_state_step_ = -1;
+  std::int64_t steps_without_estimate_ = 0;         // real time: our steps since the last new estimate
+  std::int64_t bridge_timeout_ns_ = 50'000'000;   // joint_state's liveliness lease
+  bool bridge_lost_ = false;
   bool lockstep_ = false, pending_ = false, reset_done_ = false, holding_ = false,
        degraded_ = false;
 };

@@ -9,6 +9,9 @@
 //   On joint_state k it publishes setpoint k + 1 (one step of look-ahead, so the controller never waits for
 //   it); on the first joint_state of a bridge session also setpoint k itself.
 //   Goals outside the joint limits (or malformed) are refused; the reason goes to the log and the status.
+//   Real time: after a protective stop (STOPPING -> HOLD, or a joint_state gap longer than the bridge's
+//   20-step command timeout: a link outage) and after a bridge restart (a new session once one was followed)
+//   the setpoint holds the measured position until a new goal, so nothing races to catch up.
 #include <spdlog/spdlog.h>
 
 #include <thread>
@@ -63,11 +66,20 @@ class TrajectoryService {
         continue;
       }
       if (state_.session != session_) {
+        const bool restarted = session_ != 0;
         session_ = state_.session;
         status_.setSession(session_);
         spdlog::info("following bridge session {:08x}", session_);
         started_ = lockstep_;
         time_offset_ = 0.0;
+        // The supervisor state seen so far belongs to the old session (ACTIVE before a bridge died): it says
+        // nothing about a stop of the new one.
+        last_supervisor_state_ = state_.supervisor_state;
+        stopping_seen_ = false;
+        last_state_step_ = state_.step;
+        // Real time, the bridge restarted (new session; it died or was restarted while we ran): the robot is
+        // wherever it is now, not at the scenario's start, so hold the measured position until a new goal.
+        if (restarted && !lockstep_) holdMeasured("the bridge restarted (new session)");
         publish(state_.step, state_.t);
       }
       // Real time: the scenario's trajectory starts when the bridge first applies commands (ACTIVE), not at
@@ -79,6 +91,7 @@ class TrajectoryService {
         spdlog::info("bridge ACTIVE at t = {:.3f} s: the trajectory starts", state_.t);
       }
       protectiveStop();
+      last_state_step_ = state_.step;
       const std::int64_t next = state_.step + 1;
       publish(next, static_cast<double>(next) * state_.period);   // the expression of runClosedLoop's t_k
       status_.setLastStep(state_.step);
@@ -104,6 +117,16 @@ class TrajectoryService {
     const bool was_active = last_supervisor_state_ == tr::supervisor::kActive;
     last_supervisor_state_ = supervisor;
     if (lockstep_) return;
+    // A gap in joint_state longer than the bridge's command timeout (a link outage): the bridge has most likely
+    // stopped and may already be ACTIVE again, and the samples that said so can be lost (best effort; seen
+    // with Fast DDS after a 1 s link outage: the first state this reader got was ACTIVE again, the old
+    // trajectory went on from the new time and the setpoint jumped 0.4 rad). Hold where the robot is.
+    const std::int64_t gap = state_.step - last_state_step_;
+    if (started_ && gap > kMaxStateGapSteps) {
+      stopping_seen_ = false;
+      holdMeasured(("joint_state interrupted for " + std::to_string(gap) + " steps").c_str());
+      return;
+    }
     if (supervisor == tr::supervisor::kStopping) {   // the robot is being stopped: wait until it is at rest
       stopping_seen_ = true;
       return;
@@ -112,15 +135,19 @@ class TrajectoryService {
     const bool after_stop = stopping_seen_ || (was_active && supervisor != tr::supervisor::kActive);
     if (!after_stop) return;
     stopping_seen_ = false;
+    holdMeasured("the bridge stopped the robot");
+  }
+
+  // The setpoint holds the measured position (zero velocity) until a new goal.
+  void holdMeasured(const char* why) {
     sim::TrajectorySpec spec;
     spec.kind = sim::TrajectoryKind::kHold;
     state_.q.copyTo(spec.target);
     trajectory_ = std::make_unique<sim::Trajectory>(spec, spec.target);
     goal_id_ = 0;
-    spdlog::warn("the bridge stopped the robot (step {}): holding where it came to rest; send a goal to continue",
-                 state_.step);
-    status_.setState(status_.state(), "protective stop at step " + std::to_string(state_.step) +
-                                          ": holding the rest position until a new goal");
+    spdlog::warn("{} (step {}): holding the measured position; send a goal to continue", why, state_.step);
+    status_.setState(status_.state(), std::string(why) + " at step " + std::to_string(state_.step) +
+                                          ": holding the measured position until a new goal");
   }
 
   void publish(std::int64_t step, double t) {
@@ -228,6 +255,8 @@ class TrajectoryService {
   bool started_ = false;
   int expected_readers_ = 1;
   std::uint8_t last_supervisor_state_ = tr::supervisor::kInit;
+  std::int64_t last_state_step_ = 0;                  // the previous joint_state's step (this session)
+  static constexpr std::int64_t kMaxStateGapSteps = 20;   // the bridge's command timeout (20 T)
   bool lockstep_ = false, stopping_seen_ = false;
 };
 
