@@ -353,6 +353,46 @@ TEST(LaunchSupervision, KilledBridgeIsRestartedAndTheServicesFollowItsNewSession
   EXPECT_NE(out.find("restarts: 1 (bridge 1)"), std::string::npos) << out;
 }
 
+// Hot standby under supervision (like deploy/manifests/hot_standby.yaml): kill -9 of the strong controller: the
+// bridge follows the standby without a controlled stop, the launcher restarts the strong one, and the bridge
+// stays ACTIVE through its return.
+TEST(LaunchSupervision, HotStandbyKeepsTheBridgeActiveWhileTheStrongControllerIsRestarted) {
+  const int domain = 231;
+  const TempFile manifest(".yaml", "scenario: " + kScenarios + "panda_pick_and_place.yaml\n"
+                                   "mode: realtime\ndomain: 231\ndds: cyclonedds\nloopback: true\nduration_s: 12\n"
+                                   "hosts: {local: {address: 127.0.0.1}}\n"
+                                   "services:\n"
+                                   "  bridge: {}\n  trajectory: {}\n  estimator: {}\n"
+                                   "  controller:\n"
+                                   "    - {name: controller-a, strength: 100, restart: on-failure, restart_delay_ms: 200}\n"
+                                   "    - {name: controller-b, strength: 50, restart: on-failure, restart_delay_ms: 200}\n"
+                                   "  recorder: {}\n");
+  Observer observer(domain, "panda");
+  Launch launch({"--manifest", manifest.path()});
+  ASSERT_TRUE(observer.waitFor([&] {
+    const tr::ServiceStatus* b = observer.status("controller-b");
+    return observer.activeFor(500) && b && b->state == tr::service_state::kRunning && observer.status("controller-a");
+  }, 30s)) << launch.output();
+  const std::uint32_t strong = observer.status("controller-a")->pid;
+  const std::size_t before = observer.history.size();
+  ASSERT_EQ(::kill(static_cast<pid_t>(strong), SIGKILL), 0);
+  ASSERT_TRUE(observer.waitFor([&] {
+    const tr::ServiceStatus* a = observer.status("controller-a");
+    return a && a->pid != strong && alive(a->pid) && a->state == tr::service_state::kRunning;
+  }, 15s)) << "controller-a was not restarted\n" << launch.output();
+  observer.waitFor([] { return false; }, 1000ms);   // and it has taken over again
+  std::size_t not_active = 0;
+  for (std::size_t i = before; i < observer.history.size(); ++i)
+    not_active += observer.history[i].supervisor_state != tr::supervisor::kActive;
+  EXPECT_EQ(not_active, 0u) << "steps not ACTIVE while controller-a was down and back (of "
+                            << observer.history.size() - before << ")";
+  EXPECT_GT(observer.history.size(), before + 500);
+  const int code = launch.wait(40s);
+  const std::string out = launch.output();
+  EXPECT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("restarts: 1 (controller-a 1)"), std::string::npos) << out;
+}
+
 TEST(LaunchSupervision, LockstepCrashEndsTheRunWithoutARestart) {
   const int domain = 231;
   const TempFile manifest(".yaml", "scenario: " + kScenarios + R"(planar2_adaptive_slotine_li.yaml
