@@ -220,7 +220,7 @@ struct CommandLineOverrides {   // flags of `rmc launch --manifest` that win ove
 
 std::vector<std::string> manifestCommonArgs(const Manifest& m, const std::string& host, const std::string& dds,
                                             const std::string& enclave, const std::string& name,
-                                            const CommandLineOverrides& c) {
+                                            const CommandLineOverrides& c, bool with_security = true) {
   std::vector<std::string> args = {m.scenario};
   for (const std::string& s : m.overrides) args.insert(args.end(), {"--set", s});
   for (const std::string& s : c.sets) args.insert(args.end(), {"--set", s});
@@ -234,7 +234,7 @@ std::vector<std::string> manifestCommonArgs(const Manifest& m, const std::string
   if (const ManifestHost* h = m.host(host); h && !h->interface_address.empty())
     args.insert(args.end(), {"--interface", h->interface_address});
   if (m.discovery == Discovery::kServer) args.insert(args.end(), {"--discovery-server", m.discoveryServerAddress()});
-  if (m.security) args.insert(args.end(), {"--security", "--keystore", m.keystore, "--enclave", enclave});
+  if (m.security && with_security) args.insert(args.end(), {"--security", "--keystore", m.keystore, "--enclave", enclave});
   args.insert(args.end(), {"--log-level", c.log_level, "--name", name});
   const double duration = c.duration_s >= 0 ? c.duration_s : m.duration_s;
   if (duration >= 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
@@ -288,7 +288,12 @@ HostPlan manifestPlan(const Manifest& m, const std::string& host, const std::fil
       break;
     }
   if (plan.recorder) dds = m.recorder.dds;
-  plan.launcher_args = manifestCommonArgs(m, host, dds, m.recorder.enclave, plan.recorder ? "recorder" : "launch-" + host, c);
+  // The launch's own participant: the recorder (enclave of services.recorder), or a read-only status watcher
+  // (enclave /rmc/observer) when the bridge is elsewhere, or none (a host with the bridge and no recorder: it
+  // then needs no enclave but its services').
+  const bool participant = plan.recorder || !plan.bridge_local;
+  plan.launcher_args = manifestCommonArgs(m, host, dds, plan.recorder ? m.recorder.enclave : "/rmc/observer",
+                                          plan.recorder ? "recorder" : "launch-" + host, c, participant);
   const ManifestService* bridge = m.bridge();
   if (plan.bridge_local) plan.end_condition = "when the bridge exits";
   else if (plan.recorder && m.lockstep)
@@ -306,8 +311,9 @@ void printPlan(const HostPlan& plan, const Manifest& m, bool lockstep) {
   for (const ProcessPlan& p : plan.processes)
     std::printf("%s [restart=%s max_restarts=%d restart_delay_ms=%d]: %s\n", p.instance.c_str(),
                 restartPolicyName(p.restart), p.max_restarts, p.restart_delay_ms, commandLine(p.args).c_str());
-  std::printf("%s [inside rmc launch]: %s\n", plan.recorder ? "recorder" : "status-watcher",
-              commandLine(plan.launcher_args).c_str());
+  if (plan.recorder || !plan.bridge_local)
+    std::printf("%s [inside rmc launch]: %s\n", plan.recorder ? "recorder" : "status-watcher",
+                commandLine(plan.launcher_args).c_str());
 }
 
 // ---- running a plan -------------------------------------------------------------------------------------------

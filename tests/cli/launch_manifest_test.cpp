@@ -100,7 +100,7 @@ TEST(LaunchManifest, RobotAndWorkstationGetTheirOwnServicesWithUnicastPeers) {
   const CommandResult robot = launch("--manifest " + kManifests + "robot_workstation.yaml --host robot --print");
   ASSERT_EQ(robot.exit_code, 0) << robot.out;
   auto c = commands(robot.out);
-  ASSERT_EQ(c.size(), 2u) << robot.out;   // the bridge and the launch's status watcher
+  ASSERT_EQ(c.size(), 1u) << robot.out;   // the bridge only: no recorder, no status watcher (the bridge is here)
   ASSERT_TRUE(c.count("bridge")) << robot.out;
   EXPECT_TRUE(contains(c["bridge"], "--dds cyclonedds --domain 17 --realtime --peer 192.168.10.2 --peer 192.168.10.1 "
                                     "--interface 192.168.10.2 "))
@@ -108,7 +108,6 @@ TEST(LaunchManifest, RobotAndWorkstationGetTheirOwnServicesWithUnicastPeers) {
   EXPECT_TRUE(c["bridge"].size() > 12 && c["bridge"].substr(c["bridge"].size() - 12) == "--driver sim") << c["bridge"];
   EXPECT_FALSE(contains(c["bridge"], "--loopback")) << c["bridge"];
   EXPECT_TRUE(contains(robot.out, "the run ends when the bridge exits")) << robot.out;
-  EXPECT_TRUE(contains(c["status-watcher"], "--interface 192.168.10.2")) << robot.out;
 
   const CommandResult ws = launch("--manifest " + kManifests + "robot_workstation.yaml --host workstation --print");
   ASSERT_EQ(ws.exit_code, 0) << ws.out;
@@ -170,6 +169,22 @@ TEST(LaunchManifest, SecureVariantGivesEveryServiceItsEnclave) {
   for (const char* instance : {"bridge", "trajectory", "estimator", "controller", "recorder"})
     EXPECT_TRUE(contains(c[instance], std::string("--security --keystore /etc/rmc/keystore --enclave /rmc/") + instance))
         << instance << ": " << c[instance];
+  // A host that watches a remote bridge without a recorder: the read-only observer identity.
+  const TempManifest m("scenario: " + kScenarios + R"(planar2_pd_gravity.yaml
+security: {enabled: true, keystore: /etc/rmc/keystore}
+hosts: {robot: {address: 10.0.0.2}, ws: {address: 10.0.0.1}, spare: {address: 10.0.0.3}}
+services:
+  bridge: {host: robot}
+  trajectory: {host: ws}
+  controller: [{name: main, host: ws}, {name: standby, host: spare, strength: 10}]
+  recorder: {host: ws}
+)");
+  const CommandResult spare = launch("--manifest " + m.path() + " --host spare --print");
+  ASSERT_EQ(spare.exit_code, 0) << spare.out;
+  c = commands(spare.out);
+  EXPECT_TRUE(contains(c["status-watcher"], "--security --keystore /etc/rmc/keystore --enclave /rmc/observer"))
+      << spare.out;
+  EXPECT_TRUE(contains(c["standby"], "--enclave /rmc/controller --log-level info --name standby")) << spare.out;
 }
 
 TEST(LaunchManifest, LockstepExampleWaitsForTheRecorder) {
