@@ -211,5 +211,6 @@ add_test(NAME deploy.two_launches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/two
 set_tests_properties(deploy.two_launches PROPERTIES LABELS "deploy;dds;multiprocess" TIMEOUT 400 RUN_SERIAL TRUE
                      FIXTURES_REQUIRED dds_shm)
 add_test(NAME deploy.install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-set_tests_properties(deploy.install PROPERTIES LABELS deploy SKIP_RETURN_CODE 77 TIMEOUT 120)
+set_tests_properties(deploy.install PROPERTIES LABELS "deploy;dds" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
+                     FIXTURES_REQUIRED dds_shm)
 # ---- deploy (helper L) end

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # ctest: deploy/install.sh into a temporary DESTDIR: every file where deploy/README.md says, the unit templates
-# with the final paths, --dry-run changes nothing; then `systemd-analyze verify` on units installed with a
+# with the final paths, --dry-run changes nothing, the installed tree runs (lockstep, DDS domain 232, equals
+# rmc sim); then `systemd-analyze verify` on units installed with a
 # temporary prefix (exit 77 = skipped, with the reason, when systemd-analyze cannot verify in this container).
 # Usage: install_test.sh SOURCE_DIR BUILD_DIR
 set -euo pipefail
@@ -45,6 +46,12 @@ grep -q "^CPUSchedulingPolicy=fifo" "$r/etc/systemd/system/rmc-bridge@.service" 
   || fail "installed rmc cannot read the installed one_host.yaml: $(cat "$tmp/print.txt")"
 grep -q "^bridge \[.*\]: $r/opt/rmc/bin/rmc-bridge $r/opt/rmc/share/rmc/config/scenarios/panda_pick_and_place.yaml" \
   "$tmp/print.txt" || fail "installed plan: $(cat "$tmp/print.txt")"
+# ... and runs it: a lockstep run of the installed services (driver plugin from /opt/rmc/lib) equals rmc sim.
+"$build/bin/rmc" sim "$src/config/scenarios/planar2_adaptive_slotine_li.yaml" --out "$tmp/sim.csv" >/dev/null 2>&1 \
+  || fail "rmc sim"
+timeout 180 "$r/opt/rmc/bin/rmc" launch --manifest "$r/opt/rmc/share/rmc/deploy/manifests/one_host_lockstep.yaml" \
+  --domain 232 --out "$tmp/installed.csv" > "$tmp/run.txt" 2>&1 || fail "installed lockstep run: $(cat "$tmp/run.txt")"
+cmp -s "$tmp/sim.csv" "$tmp/installed.csv" || fail "the installed lockstep run differs from rmc sim"
 # A second install keeps an edited site config.
 echo "# edited" >> "$r/etc/rmc/rmc.yaml"
 DESTDIR="$tmp/root" "$src/deploy/install.sh" --build-dir "$build" >/dev/null
