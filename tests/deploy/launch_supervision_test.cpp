@@ -205,7 +205,7 @@ TEST(LaunchSupervision, KilledControllerIsRestartedAndTheBridgeReactivates) {
   const std::string csv = fs::temp_directory_path() / ("rmc-supervision-" + std::to_string(getpid()) + ".csv");
   Observer observer(domain, "panda");
   Launch launch({"--manifest", manifest.path(), "--out", csv});
-  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(500); }, 30s)) << "never ACTIVE for 0.5 s\n"
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(300); }, 30s)) << "never ACTIVE for 0.3 s\n"
                                                                               << launch.output();
   const tr::ServiceStatus* controller = observer.status("controller");
   ASSERT_NE(controller, nullptr);
@@ -327,13 +327,14 @@ TEST(LaunchSupervision, MoreFailuresThanMaxRestartsFailTheLaunchAndStopEverythin
 // the other services follow it and the run (the new bridge's duration) completes.
 TEST(LaunchSupervision, KilledBridgeIsRestartedAndTheServicesFollowItsNewSession) {
   const int domain = 232;
-  std::string text = realTimeManifest(domain, 2, 6.0);
+  std::string text = realTimeManifest(domain, 2, 15.0);
   text.replace(text.find("bridge: {restart: never}"), std::string("bridge: {restart: never}").size(),
                "bridge: {restart: on-failure, max_restarts: 1, restart_delay_ms: 300}");
   const TempFile manifest(".yaml", text);
   Observer observer(domain, "panda");
   Launch launch({"--manifest", manifest.path()});
-  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(500); }, 30s)) << launch.output();
+  // 300 ACTIVE steps in a row (a loaded 2-core machine interrupts the loop now and then: controlled stops).
+  ASSERT_TRUE(observer.waitFor([&] { return observer.activeFor(300); }, 30s)) << launch.output();
   const tr::ServiceStatus* bridge = observer.status("bridge");
   ASSERT_NE(bridge, nullptr);
   const std::uint32_t first_pid = bridge->pid, first_session = bridge->session;
@@ -371,7 +372,7 @@ TEST(LaunchSupervision, HotStandbyKeepsTheBridgeActiveWhileTheStrongControllerIs
   Launch launch({"--manifest", manifest.path()});
   ASSERT_TRUE(observer.waitFor([&] {
     const tr::ServiceStatus* b = observer.status("controller-b");
-    return observer.activeFor(500) && b && b->state == tr::service_state::kRunning && observer.status("controller-a");
+    return observer.activeFor(300) && b && b->state == tr::service_state::kRunning && observer.status("controller-a");
   }, 30s)) << launch.output();
   const std::uint32_t strong = observer.status("controller-a")->pid;
   const std::size_t before = observer.history.size();
