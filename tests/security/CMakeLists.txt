@@ -32,7 +32,8 @@ target_compile_definitions(rmc_test_security_dds PRIVATE ${RMC_TEST_DEFINITIONS}
 add_dependencies(rmc_test_security_dds rmc_security_probe rmc-bridge)
 foreach(vendor fastdds cyclonedds)
   foreach(case UnauthenticatedParticipantSeesNoDataAndItsCommandsAreNeverApplied
-               IdentityWithoutTorqueCommandPermissionCannotWriteIt IdentityOfAnotherCaIsRefused)
+               IdentityWithoutTorqueCommandPermissionCannotWriteIt IdentityOfAnotherCaIsRefused
+               SelfGrantedPermissionsAreRefused)
     add_test(NAME security.${vendor}.${case}
              COMMAND rmc_test_security_dds --gtest_filter=Vendors/SecureDds.${case}/${vendor})
     set_tests_properties(security.${vendor}.${case} PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE

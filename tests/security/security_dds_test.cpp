@@ -6,7 +6,8 @@
 //       then an authorised controller identity does activate the bridge (the same checks can see a command);
 //   (b) an identity whose permissions lack torque_command (trajectory, observer) cannot write it, while the
 //       trajectory may write its own setpoint and the controller's torque_command reaches a secured reader;
-//   (c) an identity of another CA (second keystore) sees nothing and is never applied.
+//   (c) an identity of another CA (second keystore) sees nothing and is never applied;
+//   (d) permissions an identity grants itself (re-signed by another CA) are refused at participant creation.
 // Domains: 228 (Fast DDS), 229 (Cyclone DDS).
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -253,6 +254,37 @@ TEST_P(SecureDds, IdentityOfAnotherCaIsRefused) {
   EXPECT_EQ(observer->number("active_events"), 0) << observer->describe() << bridge->describe();
   EXPECT_EQ(observer->number("bridge_received"), 0) << observer->describe();
   EXPECT_EQ(bridge->stop(), 0) << bridge->describe();
+}
+
+// An identity that grants itself torque_command: its permissions re-signed by a CA of its own (the foreign
+// keystore's) are refused when the participant is created, so it never gets to write.
+TEST_P(SecureDds, SelfGrantedPermissionsAreRefused) {
+  const fs::path work = fs::path(RMC_BINARY_DIR) / "tests/security/work" / ("self_granted_" + dds());
+  fs::remove_all(work);
+  fs::create_directories(work);
+  fs::copy(keystore(), work / "ks", fs::copy_options::recursive | fs::copy_options::copy_symlinks);
+  const fs::path dir = work / "ks/enclaves/rmc/trajectory";
+  std::ifstream in(dir / "permissions.xml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string xml = text.str();
+  const auto at = xml.find("<topic>rmc/*/setpoint</topic>");
+  ASSERT_NE(at, std::string::npos);
+  xml.insert(at, "<topic>rmc/*/torque_command</topic>");
+  std::ofstream(dir / "permissions.xml") << xml;
+  const std::string foreign = foreignKeystore();
+  const std::string sign = "openssl smime -sign -text -in '" + (dir / "permissions.xml").string() + "' -out '" +
+                           (dir / "permissions.p7s").string() + "' -signer '" + foreign + "/public/ca.cert.pem' -inkey '" +
+                           foreign + "/private/ca.key.pem'";
+  ASSERT_EQ(std::system(sign.c_str()), 0) << sign;
+  auto forged = probe("self-granted-write-torque_command", "write", "/rmc/trajectory", 2, "torque_command",
+                      (work / "ks").string());
+  const int code = forged->wait(20s);
+  EXPECT_EQ(code, 4) << forged->describe();
+  EXPECT_EQ(forged->text("participant"), "refused") << forged->describe();
+  EXPECT_NE(forged->text("writer"), "created") << forged->describe();
+  std::cout << "[ refused  ] " << dds() << ": " << forged->text("error") << "\n";
+  fs::remove_all(work);
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, SecureDds, ::testing::Values(Vendor{"fastdds", 228}, Vendor{"cyclonedds", 229}),
