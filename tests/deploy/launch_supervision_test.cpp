@@ -75,6 +75,13 @@ class Launch {
       ::kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
     }
+    // A failed launch keeps its service logs ("rmc launch: failed; service logs in DIR"): this test's are removed.
+    const std::string text = output();
+    const std::string marker = "service logs in ";
+    if (const auto at = text.find(marker); at != std::string::npos) {
+      const std::string dir = text.substr(at + marker.size(), text.find('\n', at) - at - marker.size());
+      if (dir.rfind((fs::temp_directory_path() / "rmc-launch-").string(), 0) == 0) fs::remove_all(dir);
+    }
     fs::remove(out_);
     fs::remove(err_);
   }
