@@ -57,3 +57,9 @@ rmc_netns_test(realtime.linkdown.cyclonedds 48 realtime_test.sh ARGS linkdown cy
 rmc_netns_test(realtime.linkdown.fastdds 49 realtime_test.sh ARGS linkdown fastdds fastdds SERIAL)
 rmc_netns_test(realtime.bridgekill.cyclonedds 50 realtime_test.sh ARGS bridgekill cyclonedds cyclonedds SERIAL)
 rmc_netns_test(realtime.bridgekill.fastdds 51 realtime_test.sh ARGS bridgekill fastdds fastdds SERIAL)
+
+# The deployment manifests across the two hosts (rmc launch --manifest M --host robot|workstation): lockstep
+# equality (unicast, multicast off, mixed vendors) and a supervised restart of the killed bridge (real time).
+rmc_netns_test(manifest.lockstep.mixed.unicast 26 manifest_test.sh)
+rmc_netns_test(manifest.bridgekill.cyclonedds 52 supervised_test.sh ARGS cyclonedds SERIAL)
+rmc_netns_test(manifest.bridgekill.fastdds 53 supervised_test.sh ARGS fastdds SERIAL)

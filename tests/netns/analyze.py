@@ -283,27 +283,28 @@ elif mode == "bridgekill":
     lost = [r for r in statuses if r["service"] == "controller" and int(r["recv_ns"]) >= t_kill and
             r["state"] == "DEGRADED" and "no joint_state" in r["detail"]]
     if check(bool(lost), "the controller's status did not report the lost bridge"):
-        print(f"controller: DEGRADED {(int(lost[0]['recv_ns']) - t_kill) / 1e6:.1f} ms after kill -9 of the "
-              f"bridge: {lost[0]['detail']}")
-        check(int(lost[0]["recv_ns"]) - t_kill < 200e6, "the controller took more than 200 ms to report it")
-    late = [c for c in commands if t_kill + 100_000_000 <= c[0] < t_restart]
-    print(f"commands seen between kill + 100 ms and the restart: {len(late)}")
+        detected = int(lost[0]["stamp_ns"]) - t_kill   # when the controller published it
+        print(f"controller: DEGRADED {detected / 1e6:.1f} ms after kill -9 of the bridge (received "
+              f"{(int(lost[0]['recv_ns']) - t_kill) / 1e6:.1f} ms after): {lost[0]['detail']}")
+        check(detected < 200e6, "the controller took more than 200 ms to report it")
+    late = [c for c in commands if c[1] == old and c[0] >= t_kill + 100_000_000]
+    print(f"commands for the killed bridge's session received from kill + 100 ms on: {len(late)}")
     check(not late, f"{len(late)} commands while the bridge was gone")
     back = [r for r in statuses if r["service"] == "controller" and int(r["recv_ns"]) >= t_restart and
             r["state"] == "RUNNING" and format(new, "08x") in r["detail"]]
     first_new = new_states[0][0] if new_states else t_restart
     if check(bool(back), "the controller did not report RUNNING with the new bridge session"):
-        print(f"controller: RUNNING with the new session {(int(back[0]['recv_ns']) - first_new) / 1e6:.1f} ms after "
-              f"the new bridge's first joint_state ({(first_new - t_restart) / 1e6:.0f} ms after the restart): "
-              f"{back[0]['detail']}")
-    acts = ev(new, "ACTIVE", t_restart)
+        print(f"controller: RUNNING with the new session {(int(back[0]['stamp_ns']) - first_new) / 1e6:.1f} ms after "
+              f"the monitor got the new bridge's first joint_state: {back[0]['detail']}")
+    acts = ev(new, "ACTIVE")
     if check(bool(acts), "the restarted bridge did not go ACTIVE"):
         print(f"restarted bridge ACTIVE at its step {acts[0]['step']} "
               f"({(int(acts[0]['recv_ns']) - t_restart) / 1e6:.0f} ms after the restart)")
-    lat2 = latency(out + "/latency2.csv")
-    _, k0 = step_at(marks["active2"], new)
-    _, k1 = step_at(end_ns, new)
-    latency_report(lat2, k0 + 1, k1, "after the restart")
+    lat2 = latency(out + "/latency2.csv")   # (a supervised restart writes no separate file)
+    if lat2:
+        _, k0 = step_at(marks["active2"], new)
+        _, k1 = step_at(end_ns, new)
+        latency_report(lat2, k0 + 1, k1, "after the restart")
     # (its first output, from zero to the HOLD torque at brake release, is not rate limited by design)
     worst, at = torque_steps([s for s in states if s[1] == new and s[2] >= 2])
     print(f"restarted bridge: largest torque change per step {worst:.3f} N m (step {at}; from step 2 on: its "

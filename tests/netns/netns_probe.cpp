@@ -11,7 +11,8 @@
 //       DIR/setpoints.csv recv_ns,session,step,q_d.i...
 //       DIR/commands.csv  recv_ns,session,step,strength,tau.i...
 //       DIR/events.csv    recv_ns,source,session,step,from,to,reason,detail        (safety_event)
-//       DIR/status.csv    recv_ns,service,state,session,last_step,deadline_misses,watchdog_trips,pid,detail
+//       DIR/status.csv    recv_ns,service,state,session,last_step,deadline_misses,watchdog_trips,pid,stamp_ns,detail
+//                         (stamp_ns: when the service published it; the namespaces share the clock)
 //   rmc_netns_probe now
 //     Prints the wall clock in ns (for scripts without $EPOCHREALTIME).
 #include <spdlog/spdlog.h>
@@ -123,7 +124,7 @@ int monitor(const svc::CommonOptions& common, const std::string& dir) {
   for (int i = 0; i < n; ++i) f_commands << ",tau." << i;
   f_commands << "\n";
   f_events << "recv_ns,source,session,step,from,to,reason,detail\n";
-  f_status << "recv_ns,service,state,session,last_step,deadline_misses,watchdog_trips,pid,detail\n";
+  f_status << "recv_ns,service,state,session,last_step,deadline_misses,watchdog_trips,pid,stamp_ns,detail\n";
   char buffer[64];
   auto num = [&](double x) {
     std::snprintf(buffer, sizeof buffer, ",%.17g", x);
@@ -172,7 +173,7 @@ int monitor(const svc::CommonOptions& common, const std::string& dir) {
     while (statuses.take(st)) {
       f_status << now << "," << csvText(st.service.view()) << "," << tr::service_state::name(st.state) << ","
                << st.session << "," << st.last_step << "," << st.deadline_misses << "," << st.watchdog_trips << ","
-               << st.pid << "," << csvText(st.detail.view()) << "\n";
+               << st.pid << "," << st.stamp_ns << "," << csvText(st.detail.view()) << "\n";
       f_status.flush();
     }
     if (tr::monotonicNs() - last_flush > 200'000'000) {
