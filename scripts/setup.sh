@@ -15,6 +15,9 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless cyclonedds-dev cyclonedds-tools
   # multi-process tests: fuser (stale shared-memory cleanup)
   psmisc
+  # deployment: two-host tests in network namespaces (ip, nft), DDS Security keystores (openssl),
+  # systemd unit checks (systemd-analyze)
+  iproute2 nftables openssl systemd
   # scripts: benchmark tables and the scheme comparison figure
   python3 python3-matplotlib
 )
