@@ -47,6 +47,12 @@ file(WRITE ${OUT}/latency_summary.txt "${summary}")
 # the run's steps go without a command (the bridge holds the last command, and stops after 20 T without one).
 math(EXPR total "${DURATION} * 1000")
 math(EXPR allowed "${total} * ${MAX_MISSED_PERMILLE} / 1000")
+# The unsecured loop over the same minute is the reference: when it misses its deadlines itself, the machine is
+# too loaded to tell what security costs, and the test is skipped (ctest SKIP_REGULAR_EXPRESSION), not passed.
+if(missed_unsecured GREATER allowed)
+  message("SKIPPED: the machine is too loaded to judge: the unsecured loop itself went ${missed_unsecured} of ${total} steps without a command (allowed ${allowed})")
+  return()
+endif()
 if(missed_secured GREATER allowed)
   message(FATAL_ERROR "${VENDOR} secured: ${missed_secured} of ${total} steps without a command (allowed ${allowed})")
 endif()
