@@ -64,7 +64,7 @@ struct LaunchOptions {
 
 // The network and security flags of addCommonOptions that `rmc launch` forwards to the services as given (each
 // service picks its own enclave, so --enclave is not forwarded).
-const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore"};
+const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore", "--rt-priority"};
 const char* const kForwardedBoolFlags[] = {"--security"};
 
 // The participant's security and discovery-server settings (transport.hpp); false / empty with a transport
@@ -216,6 +216,7 @@ struct CommandLineOverrides {   // flags of `rmc launch --manifest` that win ove
   double duration_s = -1;
   std::string log_level = "info";
   std::string latency_out;
+  int rt_priority = 0;
 };
 
 std::vector<std::string> manifestCommonArgs(const Manifest& m, const std::string& host, const std::string& dds,
@@ -236,6 +237,7 @@ std::vector<std::string> manifestCommonArgs(const Manifest& m, const std::string
   if (m.discovery == Discovery::kServer) args.insert(args.end(), {"--discovery-server", m.discoveryServerAddress()});
   if (m.security && with_security) args.insert(args.end(), {"--security", "--keystore", m.keystore, "--enclave", enclave});
   args.insert(args.end(), {"--log-level", c.log_level, "--name", name});
+  if (c.rt_priority > 0) args.insert(args.end(), {"--rt-priority", std::to_string(c.rt_priority)});
   const double duration = c.duration_s >= 0 ? c.duration_s : m.duration_s;
   if (duration >= 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
   return args;
@@ -655,6 +657,7 @@ int runManifestLaunch(const LaunchOptions& o, CLI::App& app) {
   c.sets = o.common.sets;
   c.duration_s = o.common.duration_s;
   c.log_level = o.common.log_level;
+  c.rt_priority = o.common.rt_priority;
   const std::filesystem::path bin = executableDirectory();
   const std::filesystem::path log_dir = std::filesystem::temp_directory_path() / ("rmc-launch-" + std::to_string(getpid()));
   if (o.print) {

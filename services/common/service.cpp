@@ -2,12 +2,14 @@
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sched.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -70,6 +72,10 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
                  "Fast DDS: client of the discovery server at IP:PORT (fastdds discovery -i 0 -l IP -p PORT)");
   app.add_flag("--security", o.security, "DDS Security on (needs --keystore; env RMC_SECURITY_ENABLE=1)");
   app.add_option("--keystore", o.keystore, "DDS Security keystore (deploy/security/rmc-keystore create; env RMC_SECURITY_KEYSTORE)");
+  app.add_option("--rt-priority", o.rt_priority,
+                 "Real time: run the service SCHED_FIFO at this priority 1..99 (0 = off; needs CAP_SYS_NICE or "
+                 "LimitRTPRIO; env RMC_RT_PRIORITY)")
+      ->check(CLI::Range(0, 99));
   app.add_option("--enclave", o.enclave, "Security identity in the keystore, e.g. /rmc/bridge (default /rmc/<role>; env RMC_SECURITY_ENCLAVE)");
 }
 
@@ -227,6 +233,9 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     } else if (keystore.empty()) {
       errors.push_back("--security: no keystore; expected --keystore DIR, transport.security.keystore or "
                        "RMC_SECURITY_KEYSTORE (create one with deploy/security/rmc-keystore create DIR)");
+    } else if (domain > 230) {
+      errors.push_back("--security: domain " + std::to_string(domain) +
+                       ": secured deployments use domain ids 0..230 (the keystore's governance covers 0..230)");
     } else {
       try {
         setup.participant.security = tr::securityFilesFromKeystore(keystore, enclave);
@@ -236,6 +245,19 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     }
   }
   setup.security_enclave = security ? enclave : std::string();
+  // SCHED_FIFO before any DDS participant exists, so the vendors' threads inherit it (a loaded computer
+  // otherwise delays the loop's processes by tens of ms: tests/netns). Not for the launcher's recorder.
+  int rt_priority = options.rt_priority;
+  if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt_priority == 0 && env && *env) rt_priority = std::atoi(env);
+  if (rt_priority < 0 || rt_priority > 99) {
+    errors.push_back("--rt-priority / RMC_RT_PRIORITY: expected 0..99, got " + std::to_string(rt_priority));
+  } else if (rt_priority > 0 && role != tr::role::kRecorder && errors.empty()) {
+    sched_param parameters{};
+    parameters.sched_priority = rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &parameters) != 0)
+      errors.push_back("--rt-priority " + std::to_string(rt_priority) + ": SCHED_FIFO refused (" +
+                       std::strerror(errno) + "); needs root, CAP_SYS_NICE or LimitRTPRIO (systemd) / rtprio (limits.conf)");
+  }
   bool valid_backend = false;
   std::string names;
   for (const std::string& b : tr::availableBackends()) {

@@ -49,6 +49,7 @@ struct CommonOptions {
   bool security = false;              // --security (env RMC_SECURITY_ENABLE=1)
   std::string keystore;               // --keystore DIR (env RMC_SECURITY_KEYSTORE)
   std::string enclave;                // --enclave /rmc/NAME (env RMC_SECURITY_ENCLAVE); default /rmc/<role>
+  int rt_priority = 0;                // --rt-priority N: SCHED_FIFO N (1..99) for the service (env RMC_RT_PRIORITY)
 };
 
 void addCommonOptions(CLI::App& app, CommonOptions& options);

@@ -54,10 +54,18 @@ foreach(vendor fastdds cyclonedds)
 endforeach()
 
 # Real time at 1 kHz, secured and unsecured side by side: deadlines met, latency cost reported.
+# Both at SCHED_FIFO 30 (--rt-priority), as on a robot computer. Fast DDS 2.9 with metadata protection too needs
+# more than this 2-core machine has at 1 kHz (7-15 % of the steps without a command, measured): its loop uses
+# the payload-only governance, Cyclone the full one (docs/deployment.md, "DDS Security").
 foreach(vendor fastdds cyclonedds)
+  if(vendor STREQUAL "fastdds")
+    set(realtime_keystore ${RMC_SECURITY_DIR}/keystore_payload_only)
+  else()
+    set(realtime_keystore ${RMC_SECURITY_KEYSTORE})
+  endif()
   add_test(NAME security.realtime.${vendor}
     COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DVENDOR=${vendor} -DDOMAIN=230
-            -DKEYSTORE=${RMC_SECURITY_KEYSTORE}
+            -DKEYSTORE=${realtime_keystore} -DRT_PRIORITY=30
             -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_pick_and_place.yaml
             -DOUT=${RMC_SECURITY_DIR}/realtime/${vendor} -P ${CMAKE_CURRENT_SOURCE_DIR}/secure_realtime.cmake)
   set_tests_properties(security.realtime.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300

@@ -8,5 +8,9 @@ dir="$2"
 mkdir -p "$dir"
 QUIET=1 "$tool" create "$dir/keystore" --all-domains --force
 QUIET=1 "$tool" create "$dir/foreign" --all-domains --force
+# DIR/keystore_payload_only: submessage metadata unprotected, payloads still AES-GCM encrypted and authenticated
+# (the setting for a secured Fast DDS loop at 1 kHz on a small computer, deploy/security/README.md).
+QUIET=1 "$tool" create "$dir/keystore_payload_only" --all-domains --metadata-protection none --force
 "$tool" verify "$dir/keystore"
 "$tool" verify "$dir/foreign"
+"$tool" verify "$dir/keystore_payload_only"

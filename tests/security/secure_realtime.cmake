@@ -18,6 +18,9 @@ foreach(run unsecured secured)
   if(run STREQUAL "secured")
     set(extra --security --keystore ${KEYSTORE})
   endif()
+  if(RT_PRIORITY)
+    list(APPEND extra --rt-priority ${RT_PRIORITY})
+  endif()
   execute_process(COMMAND ${RMC} launch ${SCENARIO} --realtime --dds ${VENDOR} --domain ${DOMAIN} --loopback
                           --set duration_s=${DURATION} ${extra} --out ${OUT}/${run}.csv
                   RESULT_VARIABLE result OUTPUT_VARIABLE output ERROR_VARIABLE error TIMEOUT 120)
@@ -40,7 +43,7 @@ foreach(run unsecured secured)
   endif()
   string(APPEND summary "${VENDOR} ${run}: median ${median_${run}} us, p99 ${p99_${run}} us, steps without a command ${missed_${run}} (${steps_${run}} rows recorded)\n")
 endforeach()
-message("==== state->command latency, ${VENDOR}, 1 kHz (noisy shared machine):\n${summary}")
+message("==== state->command latency, ${VENDOR}, 1 kHz (noisy shared machine), keystore ${KEYSTORE}, SCHED_FIFO ${RT_PRIORITY}:\n${summary}")
 file(WRITE ${OUT}/latency_summary.txt "${summary}")
 # Deadlines (the bound is loose on purpose: this runs on a shared 2-core machine next to other builds): the
 # secured loop's median answer is inside the bridge's answer window (0.9 T), and at most MAX_MISSED_PERMILLE of

@@ -53,6 +53,16 @@ TEST(NetworkOptions, DiscoveryServerIsFastDdsOnly) {
   EXPECT_NE(text.find("\"controller\" uses cyclonedds"), std::string::npos) << text;
 }
 
+TEST(NetworkOptions, SecuredDomainsEndAt230) {
+  tr::ParticipantOptions options;
+  options.backend = "cyclonedds";
+  options.security.identity_certificate = "/k/cert.pem";
+  options.domain_id = 230;
+  EXPECT_TRUE(tr::checkNetworkOptions(options).empty());
+  options.domain_id = 231;
+  EXPECT_NE(joined(tr::checkNetworkOptions(options)).find("domain 231"), std::string::npos);
+}
+
 TEST(NetworkOptions, PortRange) {
   std::string host;
   int port = 0;

@@ -50,6 +50,10 @@ std::vector<std::string> checkNetworkOptions(const ParticipantOptions& options) 
   if (options.loopback_only && (!options.peers.empty() || !options.interface_address.empty()))
     errors.push_back("transport.loopback_only: cannot be combined with transport.peers / transport.interface "
                      "(loopback is one host; peers and interfaces are for several)");
+  // Cyclone 0.10 refuses governance files whose domain ranges go past 230 (its secured domain ids end there).
+  if (options.security.enabled() && options.domain_id > 230)
+    errors.push_back("transport.security: domain " + std::to_string(options.domain_id) +
+                     ": secured deployments use domain ids 0..230 (the keystore's governance covers 0..230)");
   if (options.security.enabled() && options.backend == "inprocess")
     errors.push_back("transport.security: the inprocess transport has no DDS security; use fastdds or cyclonedds");
   return errors;

@@ -30,7 +30,8 @@ std::string domainText(int domain_id) { return "Fast DDS (domain " + std::to_str
 ParticipantCore::ParticipantCore(const ParticipantOptions& options)
     : factory_(fdds::DomainParticipantFactory::get_shared_instance()),
       domain_id_(options.domain_id),
-      data_sharing_(options.fastdds_shared_memory) {
+      data_sharing_(options.fastdds_shared_memory),
+      permissions_file_(options.security.enabled() ? options.security.permissions : std::string()) {
   // Fast DDS 2.9 calls exit() when a domain's ports overflow (domain > 232): refuse here instead.
   if (options.domain_id < 0 || options.domain_id > 232)
     throw std::runtime_error(domainText(domain_id_) + ": domain id must be 0..232");
@@ -169,7 +170,7 @@ WriterBase::WriterBase(std::shared_ptr<ParticipantCore> core, TopicId topic, con
   writer_ = core_->publisher()->create_datawriter(dds_topic, writer_qos, this, mask);
   if (writer_ == nullptr)
     throw std::runtime_error(domainText(core_->domainId()) + ": cannot create a writer on topic \"" + topic_name_ +
-                             "\" (QoS inconsistent for Fast DDS? " + describeProfile(qos) + ")");
+                             "\" (" + core_->endpointFailureHint(describeProfile(qos)) + ")");
 }
 
 WriterBase::~WriterBase() {
@@ -246,7 +247,7 @@ ReaderBase::ReaderBase(std::shared_ptr<ParticipantCore> core, TopicId topic, con
   reader_ = core_->subscriber()->create_datareader(dds_topic, reader_qos, this, mask);
   if (reader_ == nullptr)
     throw std::runtime_error(domainText(core_->domainId()) + ": cannot create a reader on topic \"" + topic_name_ +
-                             "\" (QoS inconsistent for Fast DDS? " + describeProfile(qos) + ")");
+                             "\" (" + core_->endpointFailureHint(describeProfile(qos)) + ")");
 }
 
 ReaderBase::~ReaderBase() {

@@ -41,6 +41,14 @@ class ParticipantCore {
 
   int domainId() const { return domain_id_; }
   bool dataSharing() const { return data_sharing_; }
+  // With DDS Security: the permissions document (empty when security is off), for error messages.
+  const std::string& permissionsFile() const { return permissions_file_; }
+  // Why an endpoint could not be created: the permissions when security is on, else the QoS.
+  std::string endpointFailureHint(const std::string& qos_text) const {
+    return permissions_file_.empty()
+               ? "QoS inconsistent for Fast DDS? " + qos_text
+               : "not allowed by the permissions " + permissions_file_ + " of this identity, or QoS inconsistent: " + qos_text;
+  }
   fdds::Publisher* publisher() const { return publisher_; }
   fdds::Subscriber* subscriber() const { return subscriber_; }
   // Serialises entity creation and deletion (Fast DDS's factories are not meant to be raced against each other).
@@ -56,6 +64,7 @@ class ParticipantCore {
   std::shared_ptr<fdds::DomainParticipantFactory> factory_;
   int domain_id_ = 0;
   bool data_sharing_ = true;
+  std::string permissions_file_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;

@@ -94,6 +94,10 @@ fdds::DataWriterQos makeWriterQos(const QosProfile& profile, bool data_sharing, 
     throw std::runtime_error("Fast DDS QoS of topic \"" + topic_name + "\": ownership strength must be >= 0");
   qos.ownership_strength().value = static_cast<std::uint32_t>(profile.ownership_strength);
   qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;  // serialise and send on the calling thread
+  // Reliable writers heartbeat every 100 ms (Cyclone's default) instead of Fast DDS 2.9's 3 s: a reader that
+  // lost a sample (a lossy link, tests/netns) gets the repair within 100 ms, e.g. the bridge's last EXITED status
+  // before the bridge is gone.
+  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
   return qos;
 }
 
