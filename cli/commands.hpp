@@ -15,5 +15,7 @@ void registerTopicCommands(CLI::App& app);
 void registerLaunchCommands(CLI::App& app);
 // `rmc goal`: sends a goal to the trajectory generator and reports its answer.
 void registerGoalCommands(CLI::App& app);
+// rmc safety: operator safety requests to the bridge (safety_command.cpp)
+void registerSafetyCommands(CLI::App& app);
 
 }  // namespace rmc::cli

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   rmc::cli::registerTopicCommands(app);
   rmc::cli::registerLaunchCommands(app);
   rmc::cli::registerGoalCommands(app);
+  rmc::cli::registerSafetyCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -214,3 +214,12 @@ add_test(NAME deploy.install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_
 set_tests_properties(deploy.install PROPERTIES LABELS "deploy;dds" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
                      FIXTURES_REQUIRED dds_shm)
 # ---- deploy (helper L) end
+
+# rmc safety stop / enable against a running real-time system, in a network namespace of its own.
+foreach(vendor cyclonedds fastdds)
+  add_test(NAME cli.safety.${vendor}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/safety_cli_test.sh ${CMAKE_BINARY_DIR}/bin
+                   ${PROJECT_SOURCE_DIR}/config/scenarios/planar2_pd_gravity.yaml ${vendor})
+  set_tests_properties(cli.safety.${vendor} PROPERTIES LABELS "cli;dds;multiprocess" TIMEOUT 120 RUN_SERIAL TRUE
+                       SKIP_RETURN_CODE 77 FIXTURES_REQUIRED dds_shm)
+endforeach()
