@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "operator_transport.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
 
@@ -24,17 +25,12 @@ namespace tr = rmc::transport;
 
 struct GoalOptions {
   std::string robot = "panda";
-  std::string dds;
-  int domain = -1;
-  bool loopback = false;
+  OperatorTransportOptions transport;
   std::vector<double> hold, quintic, start, center, amplitude, frequency;
   double duration = 0.0;
   double start_time = 0.0;
   unsigned goal_id = 0;
   double wait_s = 3.0;
-  std::vector<std::string> peers;
-  std::string interface_address, discovery_server, keystore, enclave;
-  bool security = false;
 };
 
 int runGoal(const GoalOptions& o) {
@@ -79,29 +75,10 @@ int runGoal(const GoalOptions& o) {
   goal.stamp_ns = tr::wallClockNs();
 
   tr::ParticipantOptions options;
-  const char* env_dds = std::getenv("RMC_DDS");
-  options.backend = !o.dds.empty() ? o.dds : (env_dds && *env_dds ? env_dds : "cyclonedds");
-  const char* env_domain = std::getenv("RMC_DDS_DOMAIN");
-  options.domain_id = o.domain >= 0 ? o.domain : (env_domain && *env_domain ? std::atoi(env_domain) : 0);
-  const char* env_loopback = std::getenv("RMC_DDS_LOOPBACK");
-  options.loopback_only = o.loopback || (env_loopback && std::string(env_loopback) != "0");
-  options.name = "rmc-goal";
-  options.peers = o.peers;
-  options.interface_address = o.interface_address;
-  options.fastdds_discovery_server = o.discovery_server;
   std::unique_ptr<tr::Participant> participant;
   try {
-    const char* env_security = std::getenv("RMC_SECURITY_ENABLE");
-    if (o.security || (env_security && *env_security && std::string(env_security) != "0")) {
-      std::string keystore = o.keystore, enclave = o.enclave.empty() ? "/rmc/cli" : o.enclave;
-      if (const char* env = std::getenv("RMC_SECURITY_KEYSTORE"); keystore.empty() && env) keystore = env;
-      options.security = tr::securityFilesFromKeystore(keystore, enclave);
-    }
-    participant = tr::makeParticipant(options);
-  } catch (const std::runtime_error& e) {
-    std::cerr << "rmc goal: " << e.what() << "\n";
-    return 2;
-  } catch (const std::invalid_argument& e) {
+    participant = makeOperatorParticipant(o.transport, "rmc-goal", "/rmc/cli", &options);
+  } catch (const std::exception& e) {
     std::cerr << "rmc goal: " << e.what() << "\n";
     return 2;
   }
@@ -146,15 +123,7 @@ void registerGoalCommands(CLI::App& app) {
   auto o = std::make_shared<GoalOptions>();
   CLI::App* goal = app.add_subcommand("goal", "Send a goal to the trajectory generator (exit 0 accepted, 3 refused)");
   goal->add_option("--robot", o->robot, "Robot name (topic prefix)");
-  goal->add_option("--dds", o->dds, "cyclonedds or fastdds (default: env RMC_DDS, else cyclonedds)");
-  goal->add_option("--domain", o->domain, "DDS domain id (default: env RMC_DDS_DOMAIN, else 0)");
-  goal->add_flag("--loopback", o->loopback, "Loopback interface only");
-  goal->add_option("--peer", o->peers, "Unicast discovery peer IPv4 address (repeatable)")->delimiter(',');
-  goal->add_option("--interface", o->interface_address, "IPv4 address of the network interface DDS uses");
-  goal->add_option("--discovery-server", o->discovery_server, "Fast DDS discovery server IP:PORT");
-  goal->add_flag("--security", o->security, "DDS Security on (env RMC_SECURITY_ENABLE=1)");
-  goal->add_option("--keystore", o->keystore, "Keystore directory (env RMC_SECURITY_KEYSTORE)");
-  goal->add_option("--enclave", o->enclave, "Identity in the keystore (default /rmc/cli)");
+  addOperatorTransportOptions(*goal, o->transport, "/rmc/cli");
   goal->add_option("--hold", o->hold, "Hold this position [rad], one value per joint")->delimiter(',');
   goal->add_option("--quintic", o->quintic, "Quintic to this position [rad] in --duration")->delimiter(',');
   goal->add_option("--start", o->start, "Quintic start [rad] (default: the current setpoint)")->delimiter(',');

@@ -6,12 +6,12 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <thread>
 
 #include "commands.hpp"
+#include "operator_transport.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
 
@@ -24,12 +24,8 @@ namespace tr = rmc::transport;
 struct SafetyOptions {
   std::string request;
   std::string robot = "panda";
-  std::string dds;
-  int domain = -1;
-  bool loopback = false;
-  std::vector<std::string> peers;
-  std::string interface_address, discovery_server, keystore, enclave, detail;
-  bool security = false;
+  OperatorTransportOptions transport;
+  std::string detail;
   double wait_s = 2.0;
 };
 
@@ -49,25 +45,9 @@ int runSafety(const SafetyOptions& o) {
   request.detail.assign(o.detail.empty() ? "operator: rmc safety " + o.request : o.detail);
 
   tr::ParticipantOptions options;
-  const char* env_dds = std::getenv("RMC_DDS");
-  options.backend = !o.dds.empty() ? o.dds : (env_dds && *env_dds ? env_dds : "cyclonedds");
-  const char* env_domain = std::getenv("RMC_DDS_DOMAIN");
-  options.domain_id = o.domain >= 0 ? o.domain : (env_domain && *env_domain ? std::atoi(env_domain) : 0);
-  const char* env_loopback = std::getenv("RMC_DDS_LOOPBACK");
-  options.loopback_only = o.loopback || (env_loopback && std::string(env_loopback) != "0");
-  options.name = "rmc-safety";
-  options.peers = o.peers;
-  options.interface_address = o.interface_address;
-  options.fastdds_discovery_server = o.discovery_server;
   std::unique_ptr<tr::Participant> participant;
   try {
-    const char* env_security = std::getenv("RMC_SECURITY_ENABLE");
-    if (o.security || (env_security && *env_security && std::string(env_security) != "0")) {
-      std::string keystore = o.keystore;
-      if (const char* env = std::getenv("RMC_SECURITY_KEYSTORE"); keystore.empty() && env) keystore = env;
-      options.security = tr::securityFilesFromKeystore(keystore, o.enclave.empty() ? "/rmc/cli" : o.enclave);
-    }
-    participant = tr::makeParticipant(options);
+    participant = makeOperatorParticipant(o.transport, "rmc-safety", "/rmc/cli", &options);
   } catch (const std::exception& e) {
     std::cerr << "rmc safety: " << e.what() << "\n";
     return 2;
@@ -116,15 +96,7 @@ void registerSafetyCommands(CLI::App& app) {
       ->required()
       ->check(CLI::IsMember({"enable", "stop", "estop", "reset"}));
   safety->add_option("--robot", o->robot, "Robot name (topic prefix)");
-  safety->add_option("--dds", o->dds, "cyclonedds or fastdds (default: env RMC_DDS, else cyclonedds)");
-  safety->add_option("--domain", o->domain, "DDS domain id (default: env RMC_DDS_DOMAIN, else 0)");
-  safety->add_flag("--loopback", o->loopback, "Loopback interface only");
-  safety->add_option("--peer", o->peers, "Unicast discovery peer IPv4 address (repeatable)")->delimiter(',');
-  safety->add_option("--interface", o->interface_address, "IPv4 address of the network interface DDS uses");
-  safety->add_option("--discovery-server", o->discovery_server, "Fast DDS discovery server IP:PORT");
-  safety->add_flag("--security", o->security, "DDS Security on (env RMC_SECURITY_ENABLE=1)");
-  safety->add_option("--keystore", o->keystore, "Keystore directory (env RMC_SECURITY_KEYSTORE)");
-  safety->add_option("--enclave", o->enclave, "Identity in the keystore (default /rmc/cli)");
+  addOperatorTransportOptions(*safety, o->transport, "/rmc/cli");
   safety->add_option("--detail", o->detail, "Text carried with the request (the bridge logs it)");
   safety->add_option("--wait", o->wait_s, "Seconds to print the safety events that follow (default 2)");
   safety->callback([o] {
