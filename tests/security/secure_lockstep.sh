@@ -7,18 +7,33 @@ set -uo pipefail
 probe="$1" rmc="$2" vendor="$3" domain="$4" keystore="$5" scenario="$6" out="$7" sets="${8:-}"
 src="$(cd "$(dirname "$0")/../.." && pwd)"
 mkdir -p "$out"
-"$probe" --dds "$vendor" --domain "$domain" --mode watch --duration 120 >"$out/spy.txt" 2>&1 &
+"$probe" --dds "$vendor" --domain "$domain" --mode watch --duration 250 >"$out/spy.txt" 2>&1 &
 spy=$!
 "$probe" --dds "$vendor" --domain "$domain" --keystore "$keystore" --enclave /rmc/observer --mode watch \
-  --duration 120 >"$out/observer.txt" 2>&1 &
+  --duration 250 >"$out/observer.txt" 2>&1 &
 observer=$!
 cleanup() { kill "$spy" "$observer" 2>/dev/null; wait "$spy" "$observer" 2>/dev/null; }
 trap cleanup EXIT
 sleep 5   # both probes in the domain (the observer authenticated: secured handshakes take seconds under load)
-cmake -DRMC="$rmc" -DSCENARIO="$scenario" \
-  "-DLAUNCH_ARGS=--domain;$domain;--loopback;--dds;$vendor;--security;--keystore;$keystore" \
-  "-DSETS=$sets" -DOUT="$out" -P "$src/tests/dds/compare_lockstep.cmake"
-code=$?
+# Secured Fast DDS 2.9 start-ups occasionally stall: a pair of participants never completes the handshake and
+# the bridge waits for the services forever (seen ~1 in 10 runs, never with Cyclone; nothing moves, so nothing
+# is unsafe). Such a start-up (the bridge's last status still "waiting for the services" after 100 s) is retried
+# once and reported; any other failure, or a second stall, fails the test.
+for attempt in 1 2; do
+  cmake -DRMC="$rmc" -DSCENARIO="$scenario" \
+    "-DLAUNCH_ARGS=--domain;$domain;--loopback;--dds;$vendor;--security;--keystore;$keystore;--timeout;100" \
+    "-DSETS=$sets" -DOUT="$out" -P "$src/tests/dds/compare_lockstep.cmake" >"$out/attempt$attempt.txt" 2>&1
+  code=$?
+  cat "$out/attempt$attempt.txt"
+  (( code == 0 )) && break
+  logs=$(sed -n 's/.*service logs in \([^ ]*\).*/\1/p' "$out/attempt$attempt.txt" | tail -1)
+  last=$(grep -h "status " "$logs/bridge.log" 2>/dev/null | tail -1)
+  if (( attempt == 1 )) && [[ "$last" == *"waiting for the services"* ]]; then
+    echo "RETRY: the secured $vendor start-up stalled (bridge: ${last##*] }); starting once more"
+    continue
+  fi
+  break
+done
 kill -TERM "$spy" "$observer" 2>/dev/null
 wait "$spy" "$observer" 2>/dev/null
 trap - EXIT

@@ -23,6 +23,7 @@ foreach(run unsecured secured)
   endif()
   execute_process(COMMAND ${RMC} launch ${SCENARIO} --realtime --dds ${VENDOR} --domain ${DOMAIN} --loopback
                           --set duration_s=${DURATION} ${extra} --out ${OUT}/${run}.csv
+                          --latency-out ${OUT}/${run}_latency.csv
                   RESULT_VARIABLE result OUTPUT_VARIABLE output ERROR_VARIABLE error TIMEOUT 120)
   message("---- ${VENDOR} ${run}:\n${output}")
   if(NOT result EQUAL 0)
@@ -58,6 +59,22 @@ if(missed_unsecured GREATER allowed)
 endif()
 if(missed_secured GREATER allowed)
   message(FATAL_ERROR "${VENDOR} secured: ${missed_secured} of ${total} steps without a command (allowed ${allowed})")
+endif()
+# No controlled stop: never the bridge's 20 steps in a row without a command (its command timeout).
+execute_process(COMMAND python3 -c "import csv,sys
+rows=[int(r['latency_ns']) for r in csv.DictReader(open(sys.argv[1]))]
+first=next((i for i,v in enumerate(rows) if v>=0),len(rows))
+run=longest=0
+for v in rows[first:]:
+    run=run+1 if v<0 else 0
+    longest=max(longest,run)
+print(longest)" ${OUT}/secured_latency.csv OUTPUT_VARIABLE longest_gap OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE gap_result)
+if(NOT gap_result EQUAL 0)
+  message(FATAL_ERROR "cannot read ${OUT}/secured_latency.csv")
+endif()
+message("${VENDOR} secured: longest run of steps without a command ${longest_gap} (a controlled stop needs 20)")
+if(longest_gap GREATER_EQUAL 20)
+  message(FATAL_ERROR "${VENDOR} secured: ${longest_gap} steps in a row without a command: a controlled stop")
 endif()
 if(median_secured GREATER MAX_MEDIAN_US)
   message(FATAL_ERROR "${VENDOR} secured: median state->command latency ${median_secured} us > ${MAX_MEDIAN_US} us")
