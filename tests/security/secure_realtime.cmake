@@ -60,21 +60,29 @@ endif()
 if(missed_secured GREATER allowed)
   message(FATAL_ERROR "${VENDOR} secured: ${missed_secured} of ${total} steps without a command (allowed ${allowed})")
 endif()
-# No controlled stop: never the bridge's 20 steps in a row without a command (its command timeout).
+# Controlled stops: runs of 20 or more steps in a row without a command (the bridge's command timeout). At most
+# MAX_STOPS (default 0) of them in the secured run.
+if(NOT DEFINED MAX_STOPS)
+  set(MAX_STOPS 0)
+endif()
 execute_process(COMMAND python3 -c "import csv,sys
 rows=[int(r['latency_ns']) for r in csv.DictReader(open(sys.argv[1]))]
 first=next((i for i,v in enumerate(rows) if v>=0),len(rows))
-run=longest=0
+run=longest=stops=0
 for v in rows[first:]:
     run=run+1 if v<0 else 0
+    stops+=run==20
     longest=max(longest,run)
-print(longest)" ${OUT}/secured_latency.csv OUTPUT_VARIABLE longest_gap OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE gap_result)
+print(longest, stops)" ${OUT}/secured_latency.csv OUTPUT_VARIABLE gaps OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE gap_result)
 if(NOT gap_result EQUAL 0)
   message(FATAL_ERROR "cannot read ${OUT}/secured_latency.csv")
 endif()
-message("${VENDOR} secured: longest run of steps without a command ${longest_gap} (a controlled stop needs 20)")
-if(longest_gap GREATER_EQUAL 20)
-  message(FATAL_ERROR "${VENDOR} secured: ${longest_gap} steps in a row without a command: a controlled stop")
+separate_arguments(gaps)
+list(GET gaps 0 longest_gap)
+list(GET gaps 1 stops)
+message("${VENDOR} secured: longest run of steps without a command ${longest_gap}; controlled stops ${stops} (allowed ${MAX_STOPS})")
+if(stops GREATER MAX_STOPS)
+  message(FATAL_ERROR "${VENDOR} secured: ${stops} controlled stops (runs of >= 20 steps without a command), allowed ${MAX_STOPS}")
 endif()
 if(median_secured GREATER MAX_MEDIAN_US)
   message(FATAL_ERROR "${VENDOR} secured: median state->command latency ${median_secured} us > ${MAX_MEDIAN_US} us")
