@@ -174,6 +174,21 @@ netns_bg() {
   netns_log "started $name (pid $!) in $side: $*"
 }
 
+# netns_realtime_priority: sets the arrays rt (prefix for the loop's processes: SCHED_FIFO 30) and nonrt (prefix
+# for the monitor: normal priority), and raises this shell to SCHED_FIFO 40. RMC_NETNS_RT=0, or no permission
+# for SCHED_FIFO, leaves both empty.
+netns_realtime_priority() {
+  rt=()
+  nonrt=()
+  if [ "${RMC_NETNS_RT:-1}" != 0 ] && chrt -f 30 true 2>/dev/null; then
+    rt=(chrt -f 30)
+    nonrt=(chrt -o 0)
+    # This shell times the fault phases and runs ip/nft: above the loop (it sleeps nearly always), or a busy
+    # loop (Fast DDS under 20 % loss) stretched a 6 s phase to 14 s. The monitor runs at normal priority.
+    chrt -f -p 40 $$
+  fi
+}
+
 netns_alive() { kill -0 "${NETNS_PIDS[$1]}" 2>/dev/null; }
 
 netns_wait() {

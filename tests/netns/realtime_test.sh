@@ -25,15 +25,7 @@ fi
 # The loop's four processes run SCHED_FIFO (as on a robot computer; the kernel's RT throttling still leaves
 # 5 % to the rest): this 2-core machine is shared with parallel builds, under which a normal-priority loop
 # misses tens of ms at a time. RMC_NETNS_RT=0 runs them at normal priority.
-rt=()
-nonrt=()
-if [ "${RMC_NETNS_RT:-1}" != 0 ] && chrt -f 30 true 2>/dev/null; then
-  rt=(chrt -f 30)
-  nonrt=(chrt -o 0)
-  # This shell times the fault phases and runs ip/nft: above the loop (it sleeps nearly always), or a busy
-  # loop (Fast DDS under 20 % loss) stretched a 6 s phase to 14 s. The monitor runs at normal priority.
-  chrt -f -p 40 $$
-fi
+netns_realtime_priority
 mon=$NETNS_OUT/monitor
 netns_bg monitor robot "${nonrt[@]}" "$RMC_PROBE" monitor "$scenario" "${common[@]}" --dds "$bridge_dds" --dir "$mon" "${peers_r[@]}"
 start_bridge() {   # start_bridge NAME LATENCY_CSV

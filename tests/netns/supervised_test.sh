@@ -28,15 +28,7 @@ services:
   controller: {host: workstation, restart: on-failure}
 YAML
 # SCHED_FIFO for the launches and the services they start (inherited), as in realtime_test.sh.
-rt=()
-nonrt=()
-if [ "${RMC_NETNS_RT:-1}" != 0 ] && chrt -f 30 true 2>/dev/null; then
-  rt=(chrt -f 30)
-  nonrt=(chrt -o 0)
-  # This shell times the fault phases and runs ip/nft: above the loop (it sleeps nearly always), or a busy
-  # loop (Fast DDS under 20 % loss) stretched a 6 s phase to 14 s. The monitor runs at normal priority.
-  chrt -f -p 40 $$
-fi
+netns_realtime_priority
 mon=$NETNS_OUT/monitor
 netns_bg monitor robot "${nonrt[@]}" "$RMC_PROBE" monitor "$scenario" --realtime --domain 230 --dds "$dds" --dir "$mon" \
   --peer "$ADDR_R" --peer "$ADDR_W" --interface "$ADDR_R"
