@@ -169,7 +169,8 @@ TEST_P(TopicCliOnVendor, EchoPrintsTheRequestedSamplesAsJsonLines) {
     std::vector<std::string> keys;
     for (const auto& item : sample.items()) keys.push_back(item.key());
     EXPECT_EQ(keys, (std::vector<std::string>{"robot", "session", "step", "stamp_ns", "t", "period", "q", "qd",
-                                              "qdd", "tau_measured", "tau_clamped", "supervisor_state", "lockstep"}));
+                                              "qdd", "tau_measured", "tau_clamped", "supervisor_state", "lockstep",
+                                              "protective_stops", "safety_reason", "tau_ext"}));
     EXPECT_EQ(sample["robot"], kRobot);
     EXPECT_EQ(sample["session"], 7);
     const std::int64_t step = sample["step"].get<std::int64_t>();

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "common/service.hpp"
-#include "common/step_buffer.hpp"
+#include "rmc/core/step_buffer.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
 // Last: it replaces malloc and must see the system headers first.
@@ -40,7 +40,7 @@ TEST(TransportAllocation, PerSampleChecksAndCopiesDoNotAllocate) {
   estimate.d_hat = Eigen::VectorXd::Ones(7);
   copy = estimate;
   tr::Estimate message;
-  auto buffer = std::make_unique<rmc::services::StepBuffer<tr::JointState>>();
+  auto buffer = std::make_unique<rmc::core::StepBuffer<tr::JointState>>();
   tr::JointState state = sampleState(0);
   const long before = threadHeapAllocations();
   for (int k = 0; k < 5000; ++k) {

@@ -258,11 +258,11 @@ TEST(FastDdsBackend, EveryTypeRoundTripsBitExactly) {
     for (std::size_t v = 0; v < variants.size(); ++v) {
       ASSERT_TRUE(reader.waitForData(5s)) << topicKey(kTopic) << " variant " << v << " never arrived";
       Message received{};
-      ASSERT_TRUE(reader.take(&received)) << topicKey(kTopic);
+      ASSERT_TRUE(reader.take(&received, nullptr)) << topicKey(kTopic);
       expectFieldsIdentical(sent[v], received, std::string(topicKey(kTopic)) + " variant " + std::to_string(v));
     }
     Message extra{};
-    EXPECT_FALSE(reader.take(&extra)) << topicKey(kTopic) << ": more samples than written";
+    EXPECT_FALSE(reader.take(&extra, nullptr)) << topicKey(kTopic) << ": more samples than written";
     EXPECT_EQ(reader.status().samples_taken, 3);
     EXPECT_EQ(reader.status().samples_rejected, 0);
     EXPECT_EQ(writer.status().samples_written, 3);
@@ -287,7 +287,7 @@ TEST(FastDdsBackend, SameParticipantTopicReuseAndLifetimes) {
   ASSERT_TRUE(writer->write(&sent));
   ASSERT_TRUE(reader->waitForData(5s));
   Setpoint received{};
-  ASSERT_TRUE(reader->take(&received));
+  ASSERT_TRUE(reader->take(&received, nullptr));
   expectFieldsIdentical(sent, received, "setpoint in one participant");
   reader.reset();  // endpoints are destroyed in any order; the last one deletes the participant
   writer.reset();
@@ -310,7 +310,7 @@ TEST(FastDdsBackend, SequenceLongerThanItsBoundIsRejectedOnTake) {
   EXPECT_FALSE(reader->waitForData(500ms));
   EXPECT_EQ(reader->status().samples_rejected, 1);
   JointState received{};
-  EXPECT_FALSE(reader->take(&received));
+  EXPECT_FALSE(reader->take(&received, nullptr));
 
   // A sample at the bound, a far longer one, then a short one. Fast DDS's writer refuses a payload above the
   // type's maximum serialised size (write() false: 1000 doubles do not get out), so the far longer one is
@@ -322,7 +322,7 @@ TEST(FastDdsBackend, SequenceLongerThanItsBoundIsRejectedOnTake) {
   std::vector<std::size_t> sizes;
   const auto deadline = Clock::now() + 5s;
   while (sizes.size() < 2 && Clock::now() < deadline) {
-    if (reader->waitForData(100ms) && reader->take(&received)) {
+    if (reader->waitForData(100ms) && reader->take(&received, nullptr)) {
       sizes.push_back(received.q.size());
       EXPECT_EQ(received.robot, base.robot);
       EXPECT_EQ(received.step, base.step);
@@ -330,7 +330,7 @@ TEST(FastDdsBackend, SequenceLongerThanItsBoundIsRejectedOnTake) {
     }
   }
   EXPECT_EQ(sizes, (std::vector<std::size_t>{kMaxDof, 3}));
-  EXPECT_FALSE(reader->take(&received));
+  EXPECT_FALSE(reader->take(&received, nullptr));
   const ReaderStatus status = reader->status();
   EXPECT_EQ(status.samples_rejected, 2);
   EXPECT_EQ(status.samples_taken, 2);
@@ -445,9 +445,9 @@ TEST(FastDdsBackend, BestEffortKeepLastOneKeepsTheNewest) {
   std::this_thread::sleep_for(200ms);  // let every sample of the burst land
   JointState received{};
   ASSERT_TRUE(reader->waitForData(1s));
-  ASSERT_TRUE(reader->take(&received));
+  ASSERT_TRUE(reader->take(&received, nullptr));
   EXPECT_EQ(received.step, kBurst - 1);
-  EXPECT_FALSE(reader->take(&received));
+  EXPECT_FALSE(reader->take(&received, nullptr));
   EXPECT_EQ(reader->status().samples_taken, 1);
   EXPECT_EQ(writer->status().samples_written, kBurst);
 }
@@ -520,7 +520,7 @@ TEST(FastDdsBackend, TransientLocalLateJoinerGetsTheLastSample) {
   auto reader = reader_side->createReader(TopicId::kStatus, name, qosFor(TopicId::kStatus, Mode::kRealTime), {});
   ASSERT_TRUE(reader->waitForData(10s));
   ServiceStatus received{};
-  ASSERT_TRUE(reader->take(&received));
+  ASSERT_TRUE(reader->take(&received, nullptr));
   expectFieldsIdentical(status, received, "late-joined status");
   EXPECT_FALSE(reader->waitForData(200ms));
   EXPECT_TRUE(writer->waitForAcknowledgments(2s));
@@ -547,7 +547,7 @@ TEST(FastDdsBackend, ReliableKeepAllDeliversEverySampleInOrder) {
   const auto deadline = Clock::now() + 10s;
   while (expected_step < kSamples && Clock::now() < deadline) {
     if (!reader->waitForData(100ms)) continue;
-    while (reader->take(&received)) {
+    while (reader->take(&received, nullptr)) {
       ASSERT_EQ(received.step, expected_step);
       ++expected_step;
     }
@@ -616,7 +616,7 @@ TEST(FastDdsBackend, ExclusiveOwnershipDeliversTheStrongestWriter) {
   int from_primary = 0;
   int from_standby = 0;
   TorqueCommand received{};
-  while (reader->waitForData(200ms) && reader->take(&received)) {
+  while (reader->waitForData(200ms) && reader->take(&received, nullptr)) {
     (received.controller_id == std::string_view("primary") ? from_primary : from_standby) += 1;
   }
   std::printf("[ info ] exclusive ownership: %d samples from the strength-100 writer, %d from the strength-50 one\n",

@@ -91,7 +91,7 @@ class Bus {
     }
     return bus;
   }
-  std::mutex mutex;
+  std::recursive_mutex mutex;   // a data callback may write (with it held)
   std::map<std::string, TopicEntry> topics;
 };
 
@@ -103,14 +103,16 @@ class InProcessReader final : public RawReader {
     const std::size_t capacity =
         qos.history == History::kKeepAll ? std::min<std::size_t>(static_cast<std::size_t>(qos.max_samples), 256)
                                          : static_cast<std::size_t>(std::max(1, qos.depth));
-    queue_.configure(messageSize(topic), capacity);
+    queue_.configure(messageSize(topic) + sizeof(std::uint64_t), capacity);
   }
   ~InProcessReader() override;
   void attach();
 
-  bool take(void* message) override {
+  bool take(void* message, std::uint64_t* writer) override {
     std::lock_guard lock(mutex_);
-    if (!queue_.pop(message)) return false;
+    if (!queue_.pop(record_.data())) return false;
+    std::memcpy(message, record_.data(), messageSize(topic_));
+    if (writer) std::memcpy(writer, record_.data() + messageSize(topic_), sizeof *writer);
     ++status_.samples_taken;
     return true;
   }
@@ -123,17 +125,20 @@ class InProcessReader final : public RawReader {
     return status_;
   }
 
-  // Called by writers with the bus mutex held.
-  void deliver(const void* message) {
+  // Called by writers with the bus mutex held (recursive: a data callback may write, as the services'
+  // callbacks do).
+  void deliver(const void* message, std::uint64_t writer) {
     {
       std::lock_guard lock(mutex_);
+      std::memcpy(record_.data(), message, messageSize(topic_));
+      std::memcpy(record_.data() + messageSize(topic_), &writer, sizeof writer);
       if (queue_.full()) {
         if (qos_.history == History::kKeepAll && queue_.size() < static_cast<std::size_t>(qos_.max_samples))
           queue_.grow();
         else
           queue_.dropOldest();
       }
-      queue_.push(message);
+      queue_.push(record_.data());
     }
     ready_.notify_all();
     if (events_) events_(Event{EventKind::kDataAvailable, topic_, 1, 0});
@@ -159,6 +164,7 @@ class InProcessReader final : public RawReader {
   mutable std::mutex mutex_;
   std::condition_variable ready_;
   SampleQueue queue_;
+  std::vector<unsigned char> record_ = std::vector<unsigned char>(messageSize(topic_) + sizeof(std::uint64_t));
   ReaderStatus status_;
 };
 
@@ -197,7 +203,7 @@ class InProcessWriter final : public RawWriter {
     std::lock_guard lock(bus_->mutex);
     TopicEntry& entry = bus_->topics[name_];
     for (InProcessReader* reader : entry.readers)
-      if (compatible(qos_, reader->qos())) reader->deliver(message);
+      if (compatible(qos_, reader->qos())) reader->deliver(message, id());
     if (qos_.durability == Durability::kTransientLocal) {
       if (history_.full()) history_.dropOldest();
       history_.push(message);
@@ -216,13 +222,14 @@ class InProcessWriter final : public RawWriter {
     if (qos_.durability != Durability::kTransientLocal) return;
     SampleQueue copy = history_;
     std::vector<unsigned char> record(messageSize(topic_));
-    while (copy.pop(record.data())) reader.deliver(record.data());
+    while (copy.pop(record.data())) reader.deliver(record.data(), id());
   }
   void matchedChanged(int delta) {
     status_.matched += delta;
     if (events_) events_(Event{EventKind::kMatched, topic_, status_.matched, 0});
   }
   const QosProfile& qos() const { return qos_; }
+  std::uint64_t id() const { return reinterpret_cast<std::uintptr_t>(this); }
 
  private:
   std::shared_ptr<Bus> bus_;

@@ -77,6 +77,11 @@ const char* name(std::uint16_t value) {
     case kReset: return "reset";
     case kOperatorRequest: return "operator_request";
     case kShutdown: return "shutdown";
+    case kCollision: return "collision";
+    case kTrackingError: return "tracking_error";
+    case kControllerFault: return "controller_fault";
+    case kControllerChanged: return "controller_changed";
+    case kRejectedPeer: return "rejected_peer";
   }
   return "unknown";
 }

@@ -122,7 +122,8 @@ inline constexpr std::uint16_t kNone = 0, kStartup = 1, kCommandsArrived = 2, kC
                                kControllerLivelinessLost = 4, kCommandNonFinite = 5, kCommandOutOfRange = 6,
                                kCommandStale = 7, kPositionLimit = 8, kVelocityLimit = 9, kEstop = 10,
                                kDriverError = 11, kStopComplete = 12, kReset = 13, kOperatorRequest = 14,
-                               kShutdown = 15;
+                               kShutdown = 15, kCollision = 16, kTrackingError = 17, kControllerFault = 18,
+                               kControllerChanged = 19, kRejectedPeer = 20;
 const char* name(std::uint16_t reason);
 }  // namespace reason
 namespace request {
@@ -133,7 +134,8 @@ inline constexpr std::uint8_t kEstop = 1, kStop = 2, kReset = 3, kEnable = 4;
 #define RMC_JOINT_STATE_FIELDS(X)                                                                        \
   X(Name, robot) X(std::uint32_t, session) X(std::int64_t, step) X(std::int64_t, stamp_ns) X(double, t)  \
   X(double, period) X(DofVector, q) X(DofVector, qd) X(DofVector, qdd) X(DofVector, tau_measured)        \
-  X(bool, tau_clamped) X(std::uint8_t, supervisor_state) X(bool, lockstep)
+  X(bool, tau_clamped) X(std::uint8_t, supervisor_state) X(bool, lockstep) X(std::uint32_t, protective_stops) \
+  X(std::uint16_t, safety_reason) X(DofVector, tau_ext)
 
 #define RMC_SETPOINT_FIELDS(X)                                                                           \
   X(Name, robot) X(std::uint32_t, session) X(std::int64_t, step) X(std::int64_t, stamp_ns) X(double, t)  \
@@ -147,7 +149,8 @@ inline constexpr std::uint8_t kEstop = 1, kStop = 2, kReset = 3, kEnable = 4;
 #define RMC_TORQUE_COMMAND_FIELDS(X)                                                                     \
   X(Name, robot) X(std::uint32_t, session) X(std::int64_t, step) X(std::int64_t, stamp_ns)               \
   X(std::int64_t, state_stamp_ns) X(std::int64_t, setpoint_step) X(std::int64_t, estimate_step)          \
-  X(DofVector, tau) X(bool, saturated) X(Name, controller_id) X(std::int32_t, strength)
+  X(DofVector, tau) X(bool, saturated) X(Name, controller_id) X(std::int32_t, strength) X(DofVector, q_d) \
+  X(std::uint16_t, fault)
 
 #define RMC_GOAL_FIELDS(X)                                                                               \
   X(Name, robot) X(Name, issuer) X(std::uint32_t, goal_id) X(std::int64_t, stamp_ns) X(std::uint8_t, kind) \

@@ -133,7 +133,10 @@ class RawReader {
  public:
   virtual ~RawReader() = default;
   // Non-blocking: copies the oldest unread valid sample into *message (MessageOf<topic>); false if none.
-  virtual bool take(void* message) = 0;
+  // `writer` (optional) receives an id of the writer that sent it, stable for the writer's lifetime and unique
+  // among the reader's matched writers (services follow one writer and refuse a second one).
+  virtual bool take(void* message, std::uint64_t* writer) = 0;
+  bool take(void* message) { return take(message, nullptr); }
   // Blocks until take() would return a sample or the timeout passes; true if data is there.
   virtual bool waitForData(Nanoseconds timeout) = 0;
   virtual ReaderStatus status() const = 0;
@@ -227,8 +230,8 @@ class Subscriber {
         reader_(participant.createReader(kTopic, name_, qos, std::move(events))),
         watchdog_ns_((qos.watchdog.count() ? qos.watchdog : qos.deadline).count()),
         last_sample_ns_(monotonicNs()) {}
-  bool take(Message& out) {
-    if (!reader_->take(&out)) return false;
+  bool take(Message& out, std::uint64_t* writer = nullptr) {
+    if (!reader_->take(&out, writer)) return false;
     last_sample_ns_ = monotonicNs();
     ever_received_ = true;
     return true;

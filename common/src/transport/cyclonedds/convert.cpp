@@ -11,7 +11,8 @@ static_assert(rmc_msg_SCHEME_LENGTH == SchemeName::kCapacity);
 static_assert(rmc_msg_TEXT_LENGTH == Text::kCapacity);
 
 // Sequence storage per sample: the sums of the bounds of each type's sequences.
-static_assert(CycloneType<JointState>::kSequenceDoubles == 4 * kMaxDof);
+static_assert(CycloneType<JointState>::kSequenceDoubles == 5 * kMaxDof);
+static_assert(CycloneType<TorqueCommand>::kSequenceDoubles == 2 * kMaxDof);
 static_assert(CycloneType<Estimate>::kSequenceDoubles == kMaxParameters + kMaxBounds + kMaxDof);
 static_assert(CycloneType<SafetyRequest>::kSequenceDoubles == 0);
 

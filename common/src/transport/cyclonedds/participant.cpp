@@ -364,10 +364,11 @@ class Reader final : public ReaderBase {
          const QosProfile& profile, EventCallback events)
       : ReaderBase(std::move(core), topic, topic_name, profile, std::move(events)) {}
 
-  bool take(void* message) override {
+  bool take(void* message, std::uint64_t* writer) override {
     const std::lock_guard lock(mutex_);
     if (!has_pending_ && !fetchLocked()) return false;
     *static_cast<Message*>(message) = pending_;
+    if (writer) *writer = pending_writer_;
     has_pending_ = false;
     countTaken();
     return true;
@@ -397,6 +398,7 @@ class Reader final : public ReaderBase {
       if (taken <= 0) return false;
       if (!info.valid_data) continue;  // writer unregistered/disposed: no data
       if (CycloneType<Message>::fromCyclone(sample_.sample(), pending_)) {
+        pending_writer_ = info.publication_handle;
         has_pending_ = true;
         return true;
       }
@@ -407,6 +409,7 @@ class Reader final : public ReaderBase {
   std::mutex mutex_;
   BoundSample<Message> sample_;
   Message pending_{};
+  std::uint64_t pending_writer_ = 0;
   bool has_pending_ = false;
 };
 

@@ -2,6 +2,8 @@
 #include "participant.hpp"
 
 #include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -24,6 +26,20 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 std::string domainText(int domain_id) { return "Fast DDS (domain " + std::to_string(domain_id) + ")"; }
 
+// Fast DDS logs through a StdoutConsumer by default: its warnings would land in a program's output (JSON lines,
+// CSV) on stdout. Every log line goes to stderr: once, before the first participant.
+void sendVendorLogToStderr() {
+  static const bool done = [] {
+    namespace log = eprosima::fastdds::dds;
+    log::Log::ClearConsumers();
+    auto consumer = std::make_unique<log::StdoutErrConsumer>();
+    consumer->stderr_threshold(log::Log::Kind::Info);   // Info and everything more severe: all of it
+    log::Log::RegisterConsumer(std::move(consumer));
+    return true;
+  }();
+  (void)done;
+}
+
 }  // namespace
 
 // ---- ParticipantCore ---------------------------------------------------------------------------------------
@@ -32,6 +48,7 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options)
       domain_id_(options.domain_id),
       data_sharing_(options.fastdds_shared_memory),
       permissions_file_(options.security.enabled() ? options.security.permissions : std::string()) {
+  sendVendorLogToStderr();
   // Fast DDS 2.9 calls exit() when a domain's ports overflow (domain > 232): refuse here instead.
   if (options.domain_id < 0 || options.domain_id > 232)
     throw std::runtime_error(domainText(domain_id_) + ": domain id must be 0..232");
@@ -262,16 +279,24 @@ bool ReaderBase::takeAcceptableLocked() {
   fdds::SampleInfo info;
   while (reader_->take_next_sample(fastSample(), &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data) continue;  // instance state notification (writer gone), not data
-    if (fastSampleFitsBounds()) return true;
+    if (fastSampleFitsBounds()) {
+      // The writer's GUID (prefix + entity id) folded to 64 bits: FNV-1a over its 16 bytes.
+      std::uint64_t id = 1469598103934665603ull;
+      const std::uint8_t* bytes = static_cast<const std::uint8_t*>(info.publication_handle.value);
+      for (std::size_t i = 0; i < 16; ++i) id = (id ^ bytes[i]) * 1099511628211ull;
+      pending_writer_ = id;
+      return true;
+    }
     samples_rejected_.fetch_add(1, std::memory_order_relaxed);
   }
   return false;
 }
 
-bool ReaderBase::take(void* message) {
+bool ReaderBase::take(void* message, std::uint64_t* writer) {
   std::lock_guard lock(take_mutex_);
   if (!has_pending_ && !takeAcceptableLocked()) return false;
   has_pending_ = false;
+  if (writer) *writer = pending_writer_;
   convertFastSample(message);
   samples_taken_.fetch_add(1, std::memory_order_relaxed);
   return true;

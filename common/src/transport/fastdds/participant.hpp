@@ -156,7 +156,7 @@ class ReaderBase : public RawReader, private fdds::DataReaderListener {
   ReaderBase(const ReaderBase&) = delete;
   ReaderBase& operator=(const ReaderBase&) = delete;
 
-  bool take(void* message) override;
+  bool take(void* message, std::uint64_t* writer) override;
   bool waitForData(Nanoseconds timeout) override;
   ReaderStatus status() const override;
 
@@ -186,6 +186,7 @@ class ReaderBase : public RawReader, private fdds::DataReaderListener {
   EventCallback events_;
   fdds::DataReader* reader_ = nullptr;
   std::mutex take_mutex_;
+  std::uint64_t pending_writer_ = 0;   // writer id of the sample in fastSample()
   bool has_pending_ = false;  // fastSample() holds an accepted sample that waitForData took ahead of take()
   // waitForData sleeps on this, woken by on_data_available: measured, DataReader::wait_for_unread_message
   // (2.9) woke late enough to make a lockstep step ~2x slower.
