@@ -36,6 +36,13 @@ add_library(rmc::sim ALIAS rmc_sim)
 target_include_directories(rmc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rmc_sim PUBLIC rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
 
+# Real-time process set-up (priority, mlockall, affinity) in one place.
+add_library(rmc_rt src/rt/realtime.cpp)
+add_library(rmc::rt ALIAS rmc_rt)
+target_include_directories(rmc_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(Threads REQUIRED)
+target_link_libraries(rmc_rt PRIVATE rmc_warnings Threads::Threads)
+
 # Transport: the interface, the QoS table and the in-process backend (no vendor code).
 add_library(rmc_transport
   src/transport/messages.cpp
