@@ -585,4 +585,67 @@ SetpointFunction Trajectory::setpointFunction() const {
   };
 }
 
+std::string checkReference(const Trajectory& trajectory, const rmc::dynamics::Model& model,
+                           const TrajectoryLimits& limits, const char* what) {
+  const int n = trajectory.size();
+  if (n != model.dof())
+    return std::string(what) + ": " + std::to_string(n) + " joints, the robot has " + std::to_string(model.dof());
+  auto limitOf = [](const Eigen::VectorXd& v, int i) {
+    return v.size() > i && v[i] > 0.0 && std::isfinite(v[i]) ? v[i] : kInfinity;
+  };
+  auto jointText = [&](int i) { return "joint " + model.joint_names[static_cast<std::size_t>(i)]; };
+  auto unit = [&](int i, const char* rotational, const char* prismatic) {
+    return model.isPrismatic(i) ? prismatic : rotational;
+  };
+  auto check = [&](int i, double value, double limit, const char* quantity, const char* u) -> std::string {
+    if (!std::isfinite(value))
+      return std::string(what) + ": " + jointText(i) + " " + quantity + " is not finite (" + exact(value) + ")";
+    if (std::fabs(value) > limit * (1.0 + 1e-6))
+      return std::string(what) + ": " + jointText(i) + " " + quantity + " " + exact(std::fabs(value)) + " " + u +
+             " exceeds its limit " + exact(limit) + " " + u;
+    return {};
+  };
+  const TrajectorySpec& spec = trajectory.spec();
+  if (spec.kind == TrajectoryKind::kSine) {
+    for (int i = 0; i < n; ++i) {
+      const double a = std::fabs(spec.amplitude[i]);
+      const double w = 2.0 * std::numbers::pi * spec.frequency_hz[i];
+      if (!std::isfinite(spec.center[i]) || !std::isfinite(a) || !std::isfinite(w))
+        return std::string(what) + ": " + jointText(i) + " center, amplitude or frequency is not finite";
+      const double peak_velocity = a == 0.0 ? 0.0 : w * a;
+      const double peak_acceleration = a == 0.0 ? 0.0 : w * w * a;
+      if (std::string e = check(i, peak_velocity, limitOf(limits.velocity, i), "velocity", unit(i, "rad/s", "m/s"));
+          !e.empty())
+        return e;
+      if (std::string e = check(i, peak_acceleration, limitOf(limits.acceleration, i), "acceleration",
+                                unit(i, "rad/s^2", "m/s^2"));
+          !e.empty())
+        return e;
+    }
+    Eigen::VectorXd high = spec.center + spec.amplitude.cwiseAbs(), low = spec.center - spec.amplitude.cwiseAbs();
+    if (std::string e = checkWithinJointLimits(model, high, what); !e.empty()) return e;
+    return checkWithinJointLimits(model, low, what);
+  }
+  // Motions: sample every segment densely (the stretched times keep the peaks within the limits already; this
+  // catches what stretching cannot: a target out of range, non-finite values, limits turned off).
+  Eigen::VectorXd q(n), qd(n), qdd(n);
+  const double begin = spec.start_time_s;
+  const double end = std::max(begin, std::isfinite(trajectory.endTime()) ? trajectory.endTime() : begin);
+  const std::size_t segments = std::max<std::size_t>(1, trajectory.segmentDurations().size());
+  const int samples = static_cast<int>(2000 * segments);
+  for (int s = 0; s <= samples; ++s) {
+    const double t = begin + (end - begin) * static_cast<double>(s) / samples;
+    trajectory.evaluate(t, q, qd, qdd);
+    if (std::string e = checkWithinJointLimits(model, q, what); !e.empty()) return e;
+    for (int i = 0; i < n; ++i) {
+      if (std::string e = check(i, qd[i], limitOf(limits.velocity, i), "velocity", unit(i, "rad/s", "m/s")); !e.empty())
+        return e;
+      if (std::string e = check(i, qdd[i], limitOf(limits.acceleration, i), "acceleration", unit(i, "rad/s^2", "m/s^2"));
+          !e.empty())
+        return e;
+    }
+  }
+  return {};
+}
+
 }  // namespace rmc::sim

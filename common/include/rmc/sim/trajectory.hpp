@@ -89,6 +89,16 @@ struct TimeScaling {
   std::string message;
 };
 
+class Trajectory;
+
+// "" when the reference stays finite and within the model's position limits and within `limits` (velocity and
+// acceleration, 1e-6 relative slack) at all times; else the reason starting with `what`, naming the joint, the
+// quantity, the value and the limit, e.g. "goal: joint panda_joint7 velocity 6.28 rad/s exceeds its limit
+// 2.61 rad/s". A sine is checked analytically (peaks 2 pi f |a| and (2 pi f)^2 |a|, overflow = not finite);
+// motions are sampled (2000 points per segment, and the exact times of the peaks of a quintic).
+std::string checkReference(const Trajectory& trajectory, const rmc::dynamics::Model& model,
+                           const TrajectoryLimits& limits, const char* what);
+
 class Trajectory {
  public:
   // `start` is the q at start_time_s (the plant's initial q, or the current set-point for a goal that arrives
