@@ -37,6 +37,7 @@
 #include "common/service.hpp"
 #include "manifest.hpp"
 #include "recorder/recorder.hpp"
+#include "rmc/rt/realtime.hpp"
 #include "rmc/sim/run_record_csv.hpp"
 
 namespace rmc::cli {
@@ -64,7 +65,24 @@ struct LaunchOptions {
 
 // The network and security flags of addCommonOptions that `rmc launch` forwards to the services as given (each
 // service picks its own enclave, so --enclave is not forwarded).
-const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore", "--rt-priority"};
+const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore"};
+
+// Real-time scheduling of the loop's services (rmc/rt/realtime.hpp): `--rt-priority N` (0 = off) or, in real time,
+// SCHED_FIFO 40 by default wherever this process is allowed it (root, CAP_SYS_NICE, an rtprio limit). The bridge
+// and the controllers run at N (they are the loop), the estimator and the trajectory generator at N - 1 (their
+// outputs are used a step later), the recorder inside `rmc launch` at normal priority.
+constexpr int kDefaultRtPriority = 40;
+int loopPriority(const CLI::App& app, int given, bool lockstep) {
+  const CLI::Option* option = app.get_option_no_throw("--rt-priority");
+  if (option && option->count() > 0) return given;
+  if (const char* env = std::getenv("RMC_RT_PRIORITY"); env && *env) return std::atoi(env);
+  return !lockstep && rmc::rt::realTimeAllowed(kDefaultRtPriority) ? kDefaultRtPriority : 0;
+}
+int servicePriority(int loop_priority, const std::string& service) {
+  if (loop_priority <= 0) return 0;
+  if (service == "bridge" || service == "controller") return loop_priority;
+  return std::max(1, loop_priority - 1);
+}
 const char* const kForwardedBoolFlags[] = {"--security"};
 
 // The participant's security and discovery-server settings (transport.hpp); false / empty with a transport
@@ -237,7 +255,6 @@ std::vector<std::string> manifestCommonArgs(const Manifest& m, const std::string
   if (m.discovery == Discovery::kServer) args.insert(args.end(), {"--discovery-server", m.discoveryServerAddress()});
   if (m.security && with_security) args.insert(args.end(), {"--security", "--keystore", m.keystore, "--enclave", enclave});
   args.insert(args.end(), {"--log-level", c.log_level, "--name", name});
-  if (c.rt_priority > 0) args.insert(args.end(), {"--rt-priority", std::to_string(c.rt_priority)});
   const double duration = c.duration_s >= 0 ? c.duration_s : m.duration_s;
   if (duration >= 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
   return args;
@@ -274,6 +291,14 @@ HostPlan manifestPlan(const Manifest& m, const std::string& host, const std::fil
     p.args.insert(p.args.end(), common.begin(), common.end());
     if (s.service == "controller") p.args.insert(p.args.end(), {"--strength", std::to_string(s.strength)});
     if (s.service == "bridge" && !latency_path.empty()) p.args.insert(p.args.end(), {"--latency-out", latency_path});
+    if (s.service == "bridge") {   // the bridge applies only the manifest's controllers
+      std::string names;
+      for (const ManifestService& other : m.services)
+        if (other.service == "controller") names += (names.empty() ? "" : ",") + other.instance;
+      if (!names.empty()) p.args.insert(p.args.end(), {"--controllers", names});
+    }
+    const int priority = m.lockstep ? 0 : servicePriority(c.rt_priority, s.service);
+    if (priority > 0) p.args.insert(p.args.end(), {"--rt-priority", std::to_string(priority)});
     p.args.insert(p.args.end(), s.args.begin(), s.args.end());
     p.restart = s.restart;
     p.max_restarts = s.max_restarts;
@@ -657,7 +682,7 @@ int runManifestLaunch(const LaunchOptions& o, CLI::App& app) {
   c.sets = o.common.sets;
   c.duration_s = o.common.duration_s;
   c.log_level = o.common.log_level;
-  c.rt_priority = o.common.rt_priority;
+  c.rt_priority = loopPriority(app, o.common.rt_priority, false);   // lockstep manifests: none (manifestPlan)
   const std::filesystem::path bin = executableDirectory();
   const std::filesystem::path log_dir = std::filesystem::temp_directory_path() / ("rmc-launch-" + std::to_string(getpid()));
   if (o.print) {
@@ -763,6 +788,8 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
   for (const char* flag : kForwardedBoolFlags)
     if (const CLI::Option* option = app.get_option_no_throw(flag); option && option->count() > 0) forwarded.push_back(flag);
 
+  const int loop_priority = loopPriority(app, o.common.rt_priority, lockstep);
+  if (loop_priority > 0) spdlog::info("real time: SCHED_FIFO {} for the bridge and the controller, {} for the estimator and the trajectory generator (--rt-priority 0: off)", loop_priority, servicePriority(loop_priority, "estimator"));
   auto argsFor = [&](const std::string& service, const std::string& instance) {
     std::vector<std::string> args = {(bin / ("rmc-" + service)).string(), o.common.scenario};
     for (const std::string& s : o.common.sets) args.insert(args.end(), {"--set", s});
@@ -775,6 +802,13 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
     args.insert(args.end(), {"--log-level", o.common.log_level, "--name", instance});
     if (o.common.duration_s >= 0) args.insert(args.end(), {"--duration", std::to_string(o.common.duration_s)});
     if (service == "bridge" && !latency_path.empty()) args.insert(args.end(), {"--latency-out", latency_path});
+    if (const int priority = servicePriority(loop_priority, service); priority > 0)
+      args.insert(args.end(), {"--rt-priority", std::to_string(priority)});
+    if (service == "bridge") {   // the bridge applies only the controllers this launch starts
+      std::string names = "controller";
+      for (int s = 0; s < o.standby; ++s) names += ",controller-standby-" + std::to_string(s + 1);
+      args.insert(args.end(), {"--controllers", names});
+    }
     return args;
   };
 

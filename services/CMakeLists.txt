@@ -1,8 +1,14 @@
+# Service cores: the services' logic without transport (injected clock), unit-tested without DDS.
+file(GLOB RMC_SERVICE_CORE_SOURCES CONFIGURE_DEPENDS core/src/*.cpp)
+add_library(rmc_service_core ${RMC_SERVICE_CORE_SOURCES})
+target_include_directories(rmc_service_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(rmc_service_core PUBLIC rmc::control rmc::dynamics rmc::transport rmc::sim spdlog::spdlog PRIVATE rmc_warnings)
+
 # Bridge core: the driver interface, the plugin loader and the safety supervisor (transport-free).
 file(GLOB RMC_BRIDGE_CORE_SOURCES CONFIGURE_DEPENDS bridge/src/*.cpp)
 add_library(rmc_bridge_core ${RMC_BRIDGE_CORE_SOURCES})
 target_include_directories(rmc_bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bridge/include)
-target_link_libraries(rmc_bridge_core PUBLIC rmc::dynamics PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
+target_link_libraries(rmc_bridge_core PUBLIC rmc::dynamics rmc_service_core PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
 target_compile_definitions(rmc_bridge_core PRIVATE RMC_DRIVER_DIR="${CMAKE_LIBRARY_OUTPUT_DIRECTORY}")
 
 # Driver plugins: build/lib/librmc_driver_<name>.so
@@ -12,10 +18,11 @@ target_include_directories(rmc_driver_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/br
 target_link_libraries(rmc_driver_sim PRIVATE rmc::sim rmc::dynamics rmc_warnings)
 
 # What every service shares (options, status, logging), and the recorder used by `rmc launch`.
-add_library(rmc_service_common common/service.cpp recorder/recorder.cpp)
+add_library(rmc_service_common common/service.cpp kit/kit.cpp recorder/recorder.cpp)
 target_include_directories(rmc_service_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rmc_service_common
-  PUBLIC rmc::transport_all rmc::sim rmc::control rmc::dynamics yaml-cpp CLI11::CLI11 spdlog::spdlog
+  PUBLIC rmc::transport_all rmc_service_core rmc::rt rmc::sim rmc::control rmc::dynamics yaml-cpp CLI11::CLI11
+         spdlog::spdlog
   PRIVATE rmc_warnings)
 
 # One executable per service: build/bin/rmc-<service>.

@@ -51,6 +51,12 @@ if(RMC_SIM_TESTS)
   add_dependencies(rmc_test_sim rmc)
 endif()
 
+# The services' cores (fault logic with an injected clock, no DDS): controller, estimator, trajectory, bridge.
+file(GLOB RMC_CORE_TESTS CONFIGURE_DEPENDS core/*_test.cpp)
+rmc_add_gtest(rmc_test_core ${RMC_CORE_TESTS})
+target_link_libraries(rmc_test_core PRIVATE rmc_service_core rmc_bridge_core rmc::sim)
+target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
+
 # Transport backends (one binary per vendor, plus the cross-vendor and in-process tests). Each DDS test uses a
 # domain id of its own (see tests/transport/README.md) so that tests can run in parallel.
 file(GLOB RMC_TRANSPORT_TESTS CONFIGURE_DEPENDS transport/transport_*_test.cpp)
@@ -156,8 +162,18 @@ target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings 
 target_compile_definitions(rmc_test_realtime PRIVATE ${RMC_TEST_DEFINITIONS})
 target_include_directories(rmc_test_realtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
-gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)
+# One ctest case per test and vendor (gtest_discover_tests keeps only the first item of a LABELS list). The
+# services run SCHED_FIFO (RMC_RT_PRIORITY, as `rmc launch` makes them by default where allowed); label realtime.
+foreach(case KillControllerStopsWithinBoundAndRestartResumesWithoutJump HotStandbyTakesOverWithoutAStop
+             GarbageIsRejectedAndNeverReachesTheDriver GoalsOutsideTheJointLimitsAreRefusedAndValidGoalsAreFollowed
+             RepeatedKillOfTheControllerLeavesTheBridgeRunning)
+  foreach(vendor cyclonedds fastdds)
+    add_test(NAME dds.realtime.${case}.${vendor}
+             COMMAND rmc_test_realtime --gtest_filter=Vendors/RealTime.${case}/${vendor})
+    set_tests_properties(dds.realtime.${case}.${vendor} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+                         LABELS "dds;multiprocess;realtime" FIXTURES_REQUIRED dds_shm ENVIRONMENT "RMC_RT_PRIORITY=40")
+  endforeach()
+endforeach()
 
 # ---- netns (helper N) begin
 # Two-host tests in network namespaces (robot, workstation) joined by a veth pair; network faults (label netns).

@@ -25,11 +25,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <fstream>
 #include <random>
 #include <thread>
 
-#include "../common/service.hpp"
+#include "../kit/kit.hpp"
+#include "rmc/bridge/bridge_core.hpp"
 #include "rmc/bridge/driver.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
@@ -42,9 +44,31 @@ namespace br = rmc::bridge;
 struct BridgeOptions {
   std::string driver;        // --driver (config bridge.driver, default sim)
   std::string latency_out;   // --latency-out CSV of per-step state -> command latency
+  std::vector<std::string> controllers;         // --controllers (config bridge.controllers, default "controller")
+  std::vector<std::string> safety_requesters;   // --safety-requesters (config bridge.safety_requesters)
 };
 
-br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& driver, std::vector<std::string>& errors) {
+// A list of names from the config (bridge.controllers, bridge.safety_requesters).
+void nameList(const YAML::Node& value, const std::string& where, std::vector<std::string>& out,
+              std::vector<std::string>& errors) {
+  try {
+    if (value.IsScalar()) {
+      out.push_back(value.as<std::string>());
+    } else if (value.IsSequence()) {
+      for (const auto& item : value) out.push_back(item.as<std::string>());
+    } else {
+      throw YAML::Exception({}, "type");
+    }
+    for (const std::string& name : out)
+      if (std::string e = tr::checkName(where, name.back() == '*' ? name.substr(0, name.size() - 1) : name); !e.empty())
+        errors.push_back(e);
+  } catch (const YAML::Exception&) {
+    errors.push_back(where + ": expected a name or a list of names");
+  }
+}
+
+br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& driver, BridgeOptions& options,
+                                      std::vector<std::string>& errors) {
   br::SupervisorConfig c;
   // A controlled stop after 20 periods without a valid command (20 ms at 1 kHz). The DDS deadline of
   // torque_command is 2 T and its misses are counted (status, diagnostics), but one late sample on a shared,
@@ -71,8 +95,13 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       continue;
     }
     if (key == "driver_options") continue;   // passed to the driver as YAML (DriverConfig::options_yaml)
+    if (key == "controllers" || key == "safety_requesters") {
+      std::vector<std::string>& list = key == "controllers" ? options.controllers : options.safety_requesters;
+      if (list.empty()) nameList(entry.second, setup.config_name + ": bridge." + key, list, errors);
+      continue;
+    }
     if (key != "supervisor") {
-      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options or supervisor");
+      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters or supervisor");
       continue;
     }
     for (const auto& field : entry.second) {
@@ -140,29 +169,48 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
   return c;
 }
 
+std::uint32_t newSession() {
+  std::random_device random;
+  std::uint32_t session = 0;
+  do session = static_cast<std::uint32_t>(random()); while (session == 0);
+  return session;
+}
+
+br::BridgeCoreConfig coreConfig(const ServiceSetup& setup, const BridgeOptions& options) {
+  br::BridgeCoreConfig c;
+  c.robot = setup.robot;
+  c.period_s = setup.period_s;
+  c.lockstep = setup.mode == tr::Mode::kLockstep;
+  c.controllers = options.controllers;
+  if (c.controllers.empty()) c.controllers = {"controller"};
+  if (c.controllers.size() == 1 && c.controllers[0] == "*") c.controllers.clear();
+  c.safety_requesters = options.safety_requesters;
+  if (c.safety_requesters.empty()) c.safety_requesters = {"operator", "rmc-safety-*"};
+  if (c.safety_requesters.size() == 1 && c.safety_requesters[0] == "*") c.safety_requesters.clear();
+  return c;
+}
+
 class BridgeService {
  public:
   BridgeService(const ServiceSetup& setup, const CommonOptions& common, const BridgeOptions& options,
                 const br::SupervisorConfig& config, const std::string& driver_name)
-      : setup_(setup),
+      : kit_(setup),
         options_(options),
         model_(setup.scenario.controller_model),
         n_(model_.dof()),
-        participant_(tr::makeParticipant(setup.participant)),
-        status_(*participant_, setup),
-        board_(*participant_, setup.robot, setup.qos[tr::TopicId::kStatus]),
-        events_(*participant_, setup),
-        state_pub_(*participant_, setup.robot, setup.qos[tr::TopicId::kJointState]),
-        command_sub_(*participant_, setup.robot, setup.qos[tr::TopicId::kTorqueCommand],
-                     [this](const tr::Event& e) { onCommandEvent(e); }),
-        request_sub_(*participant_, setup.robot, setup.qos[tr::TopicId::kSafetyRequest]) {
+        events_(kit_.participant(), setup),
+        state_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kJointState]),
+        core_(model_, coreConfig(setup, options), config, newSession()) {
     if (config.effort_limits.size() == 0) {
       for (int i = 0; i < n_; ++i)
         if (!model_.limits[static_cast<std::size_t>(i)].effortKnown())
           spdlog::warn("joint {} has no effort limit in the URDF: the supervisor limits it to {} N m "
-                       "(bridge.supervisor.fallback_effort / effort_limits)", model_.joint_names[static_cast<std::size_t>(i)], config.fallback_effort);
+                       "(bridge.supervisor.fallback_effort / effort_limits)",
+                       model_.joint_names[static_cast<std::size_t>(i)], config.fallback_effort);
     }
-    supervisor_ = std::make_unique<br::SafetySupervisor>(model_, config);
+    const br::BridgeCoreConfig c = coreConfig(setup, options);
+    spdlog::info("commands accepted from {}; safety requests from {}", c.controllers.empty() ? "any controller id" : joined(c.controllers),
+                 c.safety_requesters.empty() ? "any issuer" : joined(c.safety_requesters));
     driver_ = std::make_unique<br::LoadedDriver>(br::loadDriver(driver_name));
     driver_config_.model = &model_;
     driver_config_.period_s = setup.period_s;
@@ -172,29 +220,37 @@ class BridgeService {
     measured_.q = Eigen::VectorXd::Zero(n_);
     measured_.qd = measured_.q;
     measured_.tau_measured = measured_.q;
-    command_tau_ = measured_.q;
     tau_out_ = measured_.q;
     lockstep_ = setup.mode == tr::Mode::kLockstep;
-    std::random_device random;
-    do session_ = static_cast<std::uint32_t>(random()); while (session_ == 0);
-    status_.setSession(session_);
+    kit_.status().setSession(core_.session());
     latency_ns_.assign(static_cast<std::size_t>(std::max<long>(setup.steps, 0)), -1);
-    state_.robot.assign(setup.robot);
-    state_.session = session_;
-    state_.period = setup.period_s;
-    state_.lockstep = lockstep_;
-    state_.q.resize(n_);
+    command_sub_ = kit_.subscribe<tr::TopicId::kTorqueCommand>(setup.qos[tr::TopicId::kTorqueCommand], [this] { onCommands(); });
+    request_sub_ = std::make_unique<tr::Subscriber<tr::TopicId::kSafetyRequest>>(
+        kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSafetyRequest]);
+    liveliness_sub_events_ = 0;
   }
 
   int run() {
     if (!configureDriver()) return finish(3);
-    status_.setState(tr::service_state::kWaiting, "session " + hex(session_) + ": waiting for the services");
+    kit_.status().setState(tr::service_state::kWaiting, "session " + hex(core_.session()) + ": waiting for the services");
     if (lockstep_ && !waitForLockstepPeers()) return finish(stopRequested() ? 0 : 4);
-    supervisor_->start(measured_.q, 0);
-    publishSupervisorEvents();
-    status_.setState(tr::service_state::kRunning, std::string(lockstep_ ? "lockstep" : "real time") + ", session " +
-                                                      hex(session_) + ", driver " + (*driver_)->name());
+    {
+      const std::lock_guard lock(kit_.mutex());
+      core_.start(measured_.q, 0);
+      publishEvents();
+    }
+    kit_.status().setState(tr::service_state::kRunning, std::string(lockstep_ ? "lockstep" : "real time") + ", session " +
+                                                            hex(core_.session()) + ", driver " + (*driver_)->name());
+    {
+      const std::lock_guard lock(kit_.mutex());
+      running_ = true;
+    }
+    kit_.enableCallbacks();
     const int code = lockstep_ ? runLockstep() : runRealTime();
+    {
+      const std::lock_guard lock(kit_.mutex());
+      running_ = false;
+    }
     return finish(code);
   }
 
@@ -202,6 +258,11 @@ class BridgeService {
   static std::string hex(std::uint32_t v) {
     char text[16];
     std::snprintf(text, sizeof text, "%08x", v);
+    return text;
+  }
+  static std::string joined(const std::vector<std::string>& names) {
+    std::string text;
+    for (const std::string& n : names) text += (text.empty() ? "" : ", ") + n;
     return text;
   }
 
@@ -227,180 +288,173 @@ class BridgeService {
   // Lockstep: start step 0 only when every service reads what it needs (reliable samples written before a
   // reader matched are lost) and all run the same scenario (config hash).
   bool waitForLockstepPeers() {
-    const bool with_estimator = static_cast<bool>(setup_.scenario.scheme->make_estimation_law);
-    const int expected = 2 + (with_estimator ? 1 : 0) + (setup_.with_recorder ? 1 : 0);
+    const ServiceSetup& setup = kit_.setup();
+    const bool with_estimator = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
+    const int expected = 2 + (with_estimator ? 1 : 0) + (setup.with_recorder ? 1 : 0);
     std::vector<std::string> peers = {"trajectory", "controller"};
     if (with_estimator) peers.emplace_back("estimator");
-    if (setup_.with_recorder) peers.emplace_back("recorder");
-    while (!stopRequested()) {
-      board_.poll();
-      bool ready = state_pub_.matched() >= expected && command_sub_.matched() >= 1;
-      for (const std::string& peer : peers) {
-        const tr::ServiceStatus* s = board_.find(peer);
-        if (!s || (s->state != tr::service_state::kRunning && s->state != tr::service_state::kDegraded)) {
-          ready = false;
-          continue;
-        }
-        if (s->config_hash != setup_.config_hash) {
-          fail("lockstep: service \"" + peer + "\" runs a different scenario or overrides (config hash " +
-               std::to_string(s->config_hash) + ", ours " + std::to_string(setup_.config_hash) + ")");
-          return false;
-        }
-      }
-      if (ready) return true;
-      status_.publish();
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return false;
+    if (setup.with_recorder) peers.emplace_back("recorder");
+    bool mismatch = false;
+    const bool ok = kit_.waitUntil(
+        [&] {
+          kit_.board().poll();
+          bool ready = state_pub_.matched() >= expected && command_sub_->matched() >= 1;
+          for (const std::string& peer : peers) {
+            const tr::ServiceStatus* s = kit_.board().find(peer);
+            if (!s || (s->state != tr::service_state::kRunning && s->state != tr::service_state::kDegraded)) {
+              ready = false;
+              continue;
+            }
+            if (s->config_hash != setup.config_hash) {
+              fail("lockstep: service \"" + peer + "\" runs a different scenario or overrides (config hash " +
+                   std::to_string(s->config_hash) + ", ours " + std::to_string(setup.config_hash) + ")");
+              mismatch = true;
+              return true;
+            }
+          }
+          return ready;
+        },
+        ("session " + hex(core_.session()) + ": waiting for the services").c_str());
+    return ok && !mismatch;
   }
 
+  // ---- lockstep: the cycle is driven from the command callback (state k+1 goes out as soon as command k is
+  // applied); the main thread only watches for the end, the step timeout and a stop request.
   int runLockstep() {
-    const std::int64_t timeout_ns = static_cast<std::int64_t>(setup_.qos_settings.lockstep_step_timeout_s * 1e9);
-    for (std::int64_t k = 0; k <= setup_.steps && !stopRequested(); ++k) {
-      if (k > 0 && !readDriver(k)) return 5;
-      publishState(k);
-      if (k == setup_.steps) break;   // the last state carries the torque applied over the last step
-      const std::int64_t deadline = tr::monotonicNs() + timeout_ns;
-      bool have = false;
-      while (!(have = takeCommand(k)) && !stopRequested()) {
-        if (tr::monotonicNs() > deadline) {
-          fail("lockstep: no torque_command for step " + std::to_string(k) + " within " +
-               std::to_string(setup_.qos_settings.lockstep_step_timeout_s) + " s");
-          return 6;
-        }
-        command_sub_.waitForData(std::chrono::milliseconds(5));
+    const ServiceSetup& setup = kit_.setup();
+    const std::int64_t timeout_ns = static_cast<std::int64_t>(setup.qos_settings.lockstep_step_timeout_s * 1e9);
+    {
+      const std::lock_guard lock(kit_.mutex());
+      beginStep(0);
+    }
+    std::int64_t last_progress_step = -1, last_progress_ns = tr::monotonicNs();
+    while (!stopRequested()) {
+      std::int64_t step = 0;
+      {
+        std::unique_lock lock(kit_.mutex());
+        lockstep_changed_.wait_for(lock, std::chrono::milliseconds(20), [&] { return lockstep_done_ || lockstep_failed_ != 0; });
+        if (lockstep_failed_ != 0) return lockstep_failed_;
+        if (lockstep_done_) break;
+        step = cycle_;
+        kit_.status().setLastStep(last_step_);
       }
-      if (!have) break;
-      if (!applyCycle(k, static_cast<double>(k) * setup_.period_s, have)) return 5;
-      if (supervisor_->state() != tr::supervisor::kActive) {
-        fail(std::string("lockstep: supervisor left ACTIVE at step ") + std::to_string(k) + " (" +
-             tr::supervisor::name(supervisor_->state()) + "): " + last_event_detail_);
-        return 7;
+      kit_.status().publish();
+      const std::int64_t now = tr::monotonicNs();
+      if (step != last_progress_step) {
+        last_progress_step = step;
+        last_progress_ns = now;
+      } else if (now - last_progress_ns > timeout_ns) {
+        fail("lockstep: no torque_command for step " + std::to_string(step) + " within " +
+             std::to_string(setup.qos_settings.lockstep_step_timeout_s) + " s");
+        return 6;
       }
-      last_step_ = k;
-      status_.setLastStep(k);
-      status_.publish();
     }
     return 0;
   }
 
+  // Reads the driver (k > 0), publishes state k. Kit mutex held.
+  bool beginStep(std::int64_t k) {
+    cycle_ = k;
+    if (k > 0 && !readDriver(k)) return false;
+    core_.beginCycle(k, static_cast<double>(k) * kit_.setup().period_s, measured_.q, measured_.qd, measured_.tau_measured,
+                     measured_.tau_clamped, state_);
+    state_.stamp_ns = tr::wallClockNs();
+    published_ns_ = tr::monotonicNs();
+    if (state_pub_.write(state_)) kit_.status().countPublished();
+    return true;
+  }
+
+  // Command callback (vendor thread, kit mutex held).
+  void onCommands() {
+    std::uint64_t writer = 0;
+    bool decided_now = false;
+    while (command_sub_->take(command_in_, &writer)) {
+      const std::int64_t now = tr::monotonicNs();
+      bool decided = false;
+      kit_.countInput(core_.onCommand(command_in_, writer, now, decided), now);
+      decided_now |= decided;
+    }
+    publishEvents();
+    // Nothing is applied once the run is over (the last state of lockstep carries the last step's torque; a
+    // command answering it must not start another step) or before it began.
+    if (!decided_now || core_.decided() || !running_ || lockstep_done_ || lockstep_failed_ != 0) return;
+    const std::int64_t k = cycle_;
+    if (k >= 0 && static_cast<std::size_t>(k) < latency_ns_.size())
+      latency_ns_[static_cast<std::size_t>(k)] = core_.commandArrivalNs() - published_ns_;
+    if (!applyCycle(k)) {
+      lockstep_failed_ = 5;
+      lockstep_changed_.notify_all();
+      return;
+    }
+    if (!lockstep_) return;
+    // Lockstep: the supervisor must stay ACTIVE (rmc sim has no supervisor to stop it).
+    if (core_.supervisor().state() != tr::supervisor::kActive) {
+      fail(std::string("lockstep: supervisor left ACTIVE at step ") + std::to_string(k) + " (" +
+           tr::supervisor::name(core_.supervisor().state()) + "): " + last_event_detail_);
+      lockstep_failed_ = 7;
+      lockstep_changed_.notify_all();
+      return;
+    }
+    last_step_ = k;
+    const long steps = kit_.setup().steps;
+    if (!beginStep(k + 1)) {
+      lockstep_failed_ = 5;
+    } else if (k + 1 >= steps) {
+      lockstep_done_ = true;   // the last state carries the torque applied over the last step
+    }
+    lockstep_changed_.notify_all();
+  }
+
+  // ---- real time: the bridge clocks the loop (absolute-time sleeps); a command decides its cycle in the
+  // callback the moment it arrives; the main thread closes the answer window of a cycle without one.
   int runRealTime() {
-    const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(setup_.period_s * 1e9));
+    const ServiceSetup& setup = kit_.setup();
+    const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(setup.period_s * 1e9));
     const std::int64_t answer_window_ns = period_ns * 9 / 10;
     const std::int64_t start_ns = tr::monotonicNs() + period_ns;
-    sleepUntilNs(start_ns);
-    for (std::int64_t k = 0; k < setup_.steps && !stopRequested(); ++k) {
+    for (std::int64_t k = 0; k < setup.steps && !stopRequested(); ++k) {
       const std::int64_t cycle_ns = start_ns + k * period_ns;
-      if (k > 0 && !readDriver(k)) return 5;
-      const std::int64_t published_ns = tr::monotonicNs();
-      publishState(k);
-      bool have = false;
-      while (!(have = takeCommand(k))) {
-        const std::int64_t left = cycle_ns + answer_window_ns - tr::monotonicNs();
-        if (left <= 0) break;
-        command_sub_.waitForData(std::chrono::nanoseconds(std::min<std::int64_t>(left, 200'000)));
+      sleepUntilNs(cycle_ns);
+      {
+        const std::lock_guard lock(kit_.mutex());
+        if (!beginStep(k)) return 5;
       }
-      if (have_command_) {
-        latency_ns_[static_cast<std::size_t>(k)] = command_arrival_ns_ - published_ns;
-      } else if (supervisor_->state() == tr::supervisor::kActive) {
-        ++missed_cycles_;
+      sleepUntilNs(cycle_ns + answer_window_ns);
+      {
+        const std::lock_guard lock(kit_.mutex());
+        if (!core_.decided()) {
+          if (core_.supervisor().state() == tr::supervisor::kActive) ++missed_cycles_;
+          if (!applyCycle(k)) return 5;
+        }
+        takeRequests(k);
+        checkCommandStreamEvents(k);
+        last_step_ = k;
+        kit_.status().setLastStep(k);
+        // DDS requested-deadline misses (2 T) of torque_command; cycles without a command are the local watchdog.
+        kit_.status().setDeadlineMisses(static_cast<std::uint32_t>(command_sub_->status().deadline_missed));
+        kit_.status().setWatchdogTrips(static_cast<std::uint32_t>(missed_cycles_));
       }
-      takeRequests(k);
-      checkCommandStreamEvents(k);
-      if (!applyCycle(k, static_cast<double>(k) * setup_.period_s, have)) return 5;
-      last_step_ = k;
-      status_.setLastStep(k);
-      // DDS requested-deadline misses (2 T) of torque_command; cycles without a command are the local watchdog.
-      status_.setDeadlineMisses(static_cast<std::uint32_t>(command_sub_.status().deadline_missed));
-      status_.setWatchdogTrips(static_cast<std::uint32_t>(missed_cycles_));
-      status_.publish();
-      sleepUntilNs(cycle_ns + period_ns);
+      kit_.status().publish();
     }
     return 0;
   }
 
   bool readDriver(std::int64_t k) {
     if (br::DriverStatus s = (*driver_)->read(measured_); s != br::DriverStatus::kOk) {
-      supervisor_->driverError(k, (*driver_)->lastError().c_str());
-      publishSupervisorEvents();
+      core_.driverError(k, (*driver_)->lastError().c_str());
+      publishEvents();
       fail("driver read: " + std::string(br::toString(s)) + ": " + (*driver_)->lastError());
       return false;
     }
     return true;
   }
 
-  void publishState(std::int64_t k) {
-    state_.step = k;
-    state_.stamp_ns = tr::wallClockNs();
-    state_.t = static_cast<double>(k) * setup_.period_s;
-    state_.q.assign(measured_.q);
-    state_.qd.assign(measured_.qd);
-    state_.tau_measured.assign(measured_.tau_measured);
-    state_.tau_clamped = measured_.tau_clamped || supervisor_clamped_;
-    state_.supervisor_state = supervisor_->state();
-    if (state_pub_.write(state_)) status_.countPublished();
-  }
-
-  // Takes every command that arrived. Keeps, for step k, the command of the strongest controller; true when
-  // the cycle can be decided: a command for k is there and no stronger controller that answered recently is
-  // still expected (real time: the stronger one gets until the answer window closes).
-  bool takeCommand(std::int64_t k) {
-    if (cycle_step_ != k) {
-      cycle_step_ = k;
-      have_command_ = false;
-    }
-    while (command_sub_.take(command_in_)) {
-      status_.countReceived();
-      if (command_in_.robot.view() != setup_.robot) {
-        reject("torque_command: robot \"" + command_in_.robot.str() + "\", expected \"" + setup_.robot + "\"");
-        continue;
-      }
-      if (command_in_.session != session_ || command_in_.step > k) {
-        stale("torque_command from \"" + command_in_.controller_id.str() + "\": session " + hex(command_in_.session) +
-              " step " + std::to_string(command_in_.step) + ", expected session " + hex(session_) + " step " +
-              std::to_string(k));
-        continue;
-      }
-      noteController(command_in_.strength, command_in_.step);
-      if (command_in_.step < k) continue;   // late answer to an earlier cycle: already decided without it
-      const br::CommandCheck check = supervisor_->checkCommand(command_in_.tau.data(), command_in_.tau.size());
-      if (check.reason != tr::reason::kNone) {
-        std::string why;
-        tr::validate(command_in_, static_cast<std::size_t>(n_), &why);
-        reject("torque_command from \"" + command_in_.controller_id.str() + "\" step " + std::to_string(k) + ": " +
-               tr::reason::name(check.reason) + (why.empty() ? "" : " (" + why + ")"));
-        supervisor_->reject(check, k);
-        publishSupervisorEvents();
-        continue;
-      }
-      if (have_command_ && command_in_.strength <= command_.strength) continue;   // a weaker (standby) one
-      command_ = command_in_;
-      have_command_ = true;
-      command_arrival_ns_ = tr::monotonicNs();
-    }
-    if (!have_command_) return false;
-    if (lockstep_) return true;
-    return command_.strength >= strongest_strength_ || strongest_seen_step_ < k - 1;
-  }
-
-  // The strongest controller heard from in the last two cycles (the one worth waiting for).
-  void noteController(std::int32_t strength, std::int64_t step) {
-    if (strength > strongest_strength_ || strongest_seen_step_ < step - 2) strongest_strength_ = strength;
-    if (strength == strongest_strength_) strongest_seen_step_ = std::max(strongest_seen_step_, step);
-  }
-
-  bool applyCycle(std::int64_t k, double t, bool /*decided*/) {
-    const Eigen::VectorXd* command = nullptr;
-    if (have_command_ && cycle_step_ == k) {
-      command_.tau.copyTo(command_tau_);
-      command = &command_tau_;
-    }
-    supervisor_->cycle(t, k, measured_.q, measured_.qd, command, tau_out_);
-    supervisor_clamped_ = supervisor_->lastCycleClamped();
-    publishSupervisorEvents();
+  bool applyCycle(std::int64_t k) {
+    if (!core_.decide(k, static_cast<double>(k) * kit_.setup().period_s, tau_out_)) return true;
+    publishEvents();
     if (br::DriverStatus s = (*driver_)->write(tau_out_); s != br::DriverStatus::kOk) {
-      supervisor_->driverError(k, (*driver_)->lastError().c_str());
-      publishSupervisorEvents();
+      core_.driverError(k, (*driver_)->lastError().c_str());
+      publishEvents();
       fail("driver write: " + std::string(br::toString(s)) + ": " + (*driver_)->lastError());
       return false;
     }
@@ -408,42 +462,31 @@ class BridgeService {
   }
 
   void takeRequests(std::int64_t k) {
-    while (request_sub_.take(request_)) {
-      status_.countReceived();
-      if (request_.robot.view() != setup_.robot) continue;
-      spdlog::info("safety request {} from \"{}\": {}", static_cast<int>(request_.request), request_.issuer.str(),
-                   request_.detail.str());
-      switch (request_.request) {
-        case tr::request::kEstop: supervisor_->requestEstop(k); break;
-        case tr::request::kStop: supervisor_->requestStop(k); break;
-        case tr::request::kReset: supervisor_->requestReset(k); break;
-        case tr::request::kEnable: supervisor_->requestEnable(k); break;
-        default: reject("safety_request: unknown request " + std::to_string(request_.request));
-      }
+    while (request_sub_->take(request_)) {
+      const std::int64_t now = tr::monotonicNs();
+      const rmc::core::InputResult result = core_.onSafetyRequest(request_, k);
+      kit_.countInput(result, now);
+      if (result.accepted())
+        spdlog::info("safety request {} from \"{}\": {}", static_cast<int>(request_.request), request_.issuer.str(),
+                     request_.detail.str());
     }
-    publishSupervisorEvents();
-  }
-
-  // DDS events on torque_command (middleware threads store them; the loop acts here).
-  void onCommandEvent(const tr::Event& e) {
-    if (e.kind == tr::EventKind::kLivelinessChanged) {
-      alive_writers_.store(e.count);
-      liveliness_events_.fetch_add(1);
-    }
+    publishEvents();
   }
 
   void checkCommandStreamEvents(std::int64_t k) {
-    const std::int64_t liveliness = liveliness_events_.load();
-    if (liveliness != seen_liveliness_events_) {
-      seen_liveliness_events_ = liveliness;
-      if (alive_writers_.load() == 0 && supervisor_->state() == tr::supervisor::kActive) supervisor_->livelinessLost(k);
+    const tr::ReaderStatus status = command_sub_->status();
+    if (status.not_alive_writers != seen_not_alive_ || status.alive_writers != seen_alive_) {
+      seen_not_alive_ = status.not_alive_writers;
+      seen_alive_ = status.alive_writers;
+      if (status.alive_writers == 0 && status.matched >= 0) core_.livelinessLost(k);
+      publishEvents();
     }
   }
 
-  void publishSupervisorEvents() {
+  void publishEvents() {
     br::SupervisorEvent e;
-    while (supervisor_->popEvent(e)) {
-      event_.session = session_;
+    while (core_.popEvent(e)) {
+      event_.session = core_.session();
       event_.step = e.step;
       event_.from_state = e.from_state;
       event_.to_state = e.to_state;
@@ -454,7 +497,8 @@ class BridgeService {
       event_.detail.assignTruncated(e.detail.data());
       last_event_detail_ = e.detail.data();
       events_.write(event_);
-      const auto level = e.to_state == tr::supervisor::kFault || e.to_state == tr::supervisor::kStopping
+      const auto level = e.to_state == tr::supervisor::kFault || e.to_state == tr::supervisor::kStopping ||
+                                 e.reason == tr::reason::kRejectedPeer
                              ? spdlog::level::warn
                              : spdlog::level::info;
       spdlog::log(level, "supervisor {} -> {} at step {}: {} ({})", tr::supervisor::name(e.from_state),
@@ -462,38 +506,33 @@ class BridgeService {
     }
   }
 
-  void reject(const std::string& why) { status_.reject(why); }
-  void stale(const std::string& why) {
-    ++stale_;
-    if (stale_ <= 5 || stale_ % 1000 == 0) spdlog::debug("dropped stale ({} so far): {}", stale_, why);
-  }
-
   void fail(const std::string& why) {
     spdlog::error("{}", why);
-    status_.setError(why);
-    status_.setState(tr::service_state::kFault, why);
+    kit_.status().setError(why);
+    kit_.status().setState(tr::service_state::kFault, why);
   }
 
   int finish(int code) {
-    (*driver_)->deactivate();
+    {
+      const std::lock_guard lock(kit_.mutex());
+      (*driver_)->deactivate();
+    }
     writeLatency();
     const char* verdict = code == 0 ? "exited" : "exited with an error";
-    status_.setState(tr::service_state::kExited, std::string(verdict) + ": " + latencySummary());
     // The services that follow the bridge (and the recorder) end on this EXITED status, so every status reader
     // must get it. A reader that lacks an earlier status sample gets it only once the writer's next heartbeat
-    // has repaired the gap (reliable, in order; Fast DDS 2.9 writers heartbeat every 3 s): seen across two
-    // hosts (tests/netns), where a Fast DDS bridge's EXITED reached some Cyclone readers only after 3 s, i.e.
-    // never, as the bridge had gone. So wait for the acknowledgments for up to 4 s, not one flush (0.5 s), or
-    // until every other service has exited (the reader of one that has exited never acknowledges).
+    // has repaired the gap: wait for the acknowledgments for up to 4 s (tests/netns: a Fast DDS bridge's EXITED
+    // reached Cyclone readers on another host only after 3 s), or until every other service has exited.
+    kit_.status().setState(tr::service_state::kExited, std::string(verdict) + ": " + latencySummary());
     const std::int64_t give_up_ns = tr::monotonicNs() + 4'000'000'000;
     while (true) {
       const std::int64_t begin_ns = tr::monotonicNs();
-      status_.flush();
+      kit_.status().flush();
       if (tr::monotonicNs() - begin_ns < 400'000'000) break;   // acknowledged (flush waits 500 ms otherwise)
-      board_.poll();
+      kit_.board().poll();
       bool followers_running = false;
-      for (const tr::ServiceStatus& s : board_.all())   // (their session may not be published yet)
-        followers_running |= s.service.view() != setup_.instance && s.state != tr::service_state::kExited;
+      for (const tr::ServiceStatus& s : kit_.board().all())
+        followers_running |= s.service.view() != kit_.setup().instance && s.state != tr::service_state::kExited;
       if (!followers_running || tr::monotonicNs() > give_up_ns) break;
     }
     events_.write(shutdownEvent());
@@ -501,10 +540,10 @@ class BridgeService {
   }
 
   tr::SafetyEvent& shutdownEvent() {
-    event_.session = session_;
+    event_.session = core_.session();
     event_.step = last_step_;
-    event_.from_state = supervisor_->state();
-    event_.to_state = supervisor_->state();
+    event_.from_state = core_.supervisor().state();
+    event_.to_state = core_.supervisor().state();
     event_.reason = tr::reason::kShutdown;
     event_.joint = -1;
     event_.value = std::nan("");
@@ -513,7 +552,7 @@ class BridgeService {
     return event_;
   }
 
-  std::string latencySummary() const {
+  std::string latencySummary() {
     std::vector<std::int64_t> v;
     for (std::int64_t x : latency_ns_)
       if (x >= 0) v.push_back(x);
@@ -523,7 +562,7 @@ class BridgeService {
     char text[200];
     std::snprintf(text, sizeof text, "latency us median %.1f p99 %.1f p99.9 %.1f max %.1f, missed cycles %lld, rejected %u",
                   pct(0.5), pct(0.99), pct(0.999), static_cast<double>(v.back()) * 1e-3,
-                  static_cast<long long>(missed_cycles_), status_.rejected());
+                  static_cast<long long>(missed_cycles_), kit_.status().rejected());
     return text;
   }
 
@@ -535,36 +574,33 @@ class BridgeService {
     spdlog::info("latency per step written to {}", options_.latency_out);
   }
 
-  const ServiceSetup& setup_;
+  ServiceKit kit_;
   BridgeOptions options_;
   const rmc::dynamics::Model& model_;
   int n_;
-  std::unique_ptr<tr::Participant> participant_;
-  StatusReporter status_;
-  StatusBoard board_;
   SafetyEventWriter events_;
   tr::Publisher<tr::TopicId::kJointState> state_pub_;
-  tr::Subscriber<tr::TopicId::kTorqueCommand> command_sub_;
-  tr::Subscriber<tr::TopicId::kSafetyRequest> request_sub_;
-  std::unique_ptr<br::SafetySupervisor> supervisor_;
+  br::BridgeCore core_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kTorqueCommand>> command_sub_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kSafetyRequest>> request_sub_;
   std::unique_ptr<br::LoadedDriver> driver_;
   br::DriverConfig driver_config_;
   br::DriverState measured_;
-  Eigen::VectorXd command_tau_, tau_out_;
+  Eigen::VectorXd tau_out_;
   tr::JointState state_;
-  tr::TorqueCommand command_in_, command_;
+  tr::TorqueCommand command_in_;
   tr::SafetyRequest request_;
   tr::SafetyEvent event_;
   std::string last_event_detail_;
   std::vector<std::int64_t> latency_ns_;
-  std::atomic<std::int32_t> alive_writers_{0};
-  std::atomic<std::int64_t> liveliness_events_{0};
-  std::int64_t seen_liveliness_events_ = 0;
-  std::int64_t command_arrival_ns_ = 0, missed_cycles_ = 0, stale_ = 0, last_step_ = -1;
-  std::int64_t cycle_step_ = -1, strongest_seen_step_ = -100;
-  std::int32_t strongest_strength_ = -1;
-  std::uint32_t session_ = 0;
-  bool lockstep_ = false, supervisor_clamped_ = false, have_command_ = false;
+  std::condition_variable lockstep_changed_;
+  bool running_ = false, lockstep_done_ = false;   // kit mutex
+  int lockstep_failed_ = 0;
+  std::int64_t cycle_ = -1, published_ns_ = 0;
+  std::int64_t missed_cycles_ = 0, last_step_ = -1;
+  std::int32_t seen_alive_ = -1, seen_not_alive_ = 0;
+  std::int64_t liveliness_sub_events_ = 0;
+  bool lockstep_ = false;
 };
 
 }  // namespace
@@ -572,30 +608,32 @@ class BridgeService {
 
 int main(int argc, char** argv) {
   using namespace rmc::services;
-  CLI::App app{"rmc-bridge: hardware bridge (driver plugin + safety supervisor) that clocks the control loop"};
-  CommonOptions options;
   BridgeOptions bridge;
-  addCommonOptions(app, options);
-  app.add_option("--driver", bridge.driver, "Driver plugin: a name (librmc_driver_NAME.so in build/lib) or a path "
-                                            "to a .so (default: config bridge.driver, sim)");
-  app.add_option("--latency-out", bridge.latency_out, "Real time: write per-step state->command latency (CSV)");
-  CLI11_PARSE(app, argc, argv);
-  installSignalHandlers();
-  try {
-    rmc::bridge::SupervisorConfig supervisor;
-    std::string driver = bridge.driver;
-    ServiceSetup setup = makeServiceSetup(options, rmc::transport::role::kBridge,
-                                          [&](const ServiceSetup& s, std::vector<std::string>& errors) {
-                                            supervisor = supervisorConfig(s, driver, errors);
-                                          });
-    if (driver.empty()) driver = "sim";
-    makeLogger(setup.instance, options.log_level);
-    BridgeService service(setup, options, bridge, supervisor, driver);
-    const int code = service.run();
-    armShutdownWatchdog(3.0, code);
-    return code;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rmc-bridge: error: %s\n", e.what());
-    return 1;
-  }
+  rmc::bridge::SupervisorConfig supervisor;
+  std::string driver;
+  return serviceMain(
+      argc, argv, rmc::transport::role::kBridge,
+      "rmc-bridge: hardware bridge (driver plugin + safety supervisor) that clocks the control loop",
+      [&](CLI::App& app) {
+        app.add_option("--driver", bridge.driver, "Driver plugin: a name (librmc_driver_NAME.so in build/lib) or a "
+                                                  "path to a .so (default: config bridge.driver, sim)");
+        app.add_option("--latency-out", bridge.latency_out, "Real time: write per-step state->command latency (CSV)");
+        app.add_option("--controllers", bridge.controllers,
+                       "Controller ids whose commands are applied (default: config bridge.controllers, "
+                       "\"controller\"; \"*\" = any)")
+            ->delimiter(',');
+        app.add_option("--safety-requesters", bridge.safety_requesters,
+                       "Issuers whose safety requests are accepted (default: config bridge.safety_requesters, "
+                       "\"operator,rmc-safety-*\"; a trailing * is a prefix; \"*\" = any)")
+            ->delimiter(',');
+      },
+      [&](const ServiceSetup& setup, const CommonOptions& common) {
+        if (driver.empty()) driver = "sim";
+        BridgeService service(setup, common, bridge, supervisor, driver);
+        return service.run();
+      },
+      [&](const ServiceSetup& s, std::vector<std::string>& errors) {
+        driver = bridge.driver;
+        supervisor = supervisorConfig(s, driver, bridge, errors);
+      });
 }

@@ -76,6 +76,7 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
                  "Real time: run the service SCHED_FIFO at this priority 1..99 (0 = off; needs CAP_SYS_NICE or "
                  "LimitRTPRIO; env RMC_RT_PRIORITY)")
       ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", o.cpus, "Real time: CPU affinity of the service, e.g. 1 or 0,2-3 (env RMC_CPUS)");
   app.add_option("--enclave", o.enclave, "Security identity in the keystore, e.g. /rmc/bridge (default /rmc/<role>; env RMC_SECURITY_ENCLAVE)");
 }
 
@@ -245,18 +246,22 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     }
   }
   setup.security_enclave = security ? enclave : std::string();
-  // SCHED_FIFO before any DDS participant exists, so the vendors' threads inherit it (a loaded computer
-  // otherwise delays the loop's processes by tens of ms: tests/netns). Not for the launcher's recorder.
-  int rt_priority = options.rt_priority;
-  if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt_priority == 0 && env && *env) rt_priority = std::atoi(env);
-  if (rt_priority < 0 || rt_priority > 99) {
-    errors.push_back("--rt-priority / RMC_RT_PRIORITY: expected 0..99, got " + std::to_string(rt_priority));
-  } else if (rt_priority > 0 && role != tr::role::kRecorder && errors.empty()) {
-    sched_param parameters{};
-    parameters.sched_priority = rt_priority;
-    if (sched_setscheduler(0, SCHED_FIFO, &parameters) != 0)
-      errors.push_back("--rt-priority " + std::to_string(rt_priority) + ": SCHED_FIFO refused (" +
-                       std::strerror(errno) + "); needs root, CAP_SYS_NICE or LimitRTPRIO (systemd) / rtprio (limits.conf)");
+  // The real-time set-up itself happens in applyServiceRealTime (after this, before the participant); here the
+  // values are checked with the rest.
+  {
+    int rt_priority = options.rt_priority;
+    if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt_priority == 0 && env && *env) rt_priority = std::atoi(env);
+    if (std::string e = rmc::rt::checkPriority("--rt-priority / RMC_RT_PRIORITY", rt_priority); !e.empty())
+      errors.push_back(e);
+    std::string cpus = options.cpus;
+    if (const char* env = std::getenv("RMC_CPUS"); cpus.empty() && env && *env) cpus = env;
+    if (!cpus.empty()) {
+      try {
+        rmc::rt::parseCpuList(cpus);
+      } catch (const std::exception& e) {
+        errors.push_back(std::string("--cpu / RMC_CPUS: ") + e.what());
+      }
+    }
   }
   bool valid_backend = false;
   std::string names;
@@ -299,6 +304,26 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   if (options.duration_s >= 0) hash = fnv1a(std::to_string(setup.steps), hash);
   setup.config_hash = hash;
   return setup;
+}
+
+rmc::rt::RealTimeReport applyServiceRealTime(const CommonOptions& options, std::uint8_t role) {
+  rmc::rt::RealTimeOptions rt;
+  rt.priority = options.rt_priority;
+  if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt.priority == 0 && env && *env) rt.priority = std::atoi(env);
+  std::string cpus = options.cpus;
+  if (const char* env = std::getenv("RMC_CPUS"); cpus.empty() && env && *env) cpus = env;
+  if (!cpus.empty()) rt.cpus = rmc::rt::parseCpuList(cpus);   // checked by makeServiceSetup
+  if (role == tr::role::kRecorder) rt.priority = 0;           // the launcher's recorder is never real time
+  rmc::rt::RealTimeReport report = rmc::rt::applyRealTime(rt);
+  // Asked for real time and refused: the service runs, but says so loudly (tests/netns and CI run as root).
+  return report;
+}
+
+void warnIfUnsecured(const ServiceSetup& setup) {
+  if (setup.participant.backend == "inprocess" || setup.participant.security.enabled()) return;
+  spdlog::warn("DDS Security is off: on this domain any participant can publish joint_state, setpoint, "
+               "torque_command and safety_request; the checks of rmc refuse invalid samples and unknown writers "
+               "but cannot tell an impersonator from the real service (README \"Security\": --security)");
 }
 
 std::shared_ptr<spdlog::logger> makeLogger(const std::string& instance, const std::string& level) {

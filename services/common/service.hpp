@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "rmc/rt/realtime.hpp"
 #include "rmc/sim/scenario.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
@@ -50,6 +51,7 @@ struct CommonOptions {
   std::string keystore;               // --keystore DIR (env RMC_SECURITY_KEYSTORE)
   std::string enclave;                // --enclave /rmc/NAME (env RMC_SECURITY_ENCLAVE); default /rmc/<role>
   int rt_priority = 0;                // --rt-priority N: SCHED_FIFO N (1..99) for the service (env RMC_RT_PRIORITY)
+  std::string cpus;                   // --cpu LIST: CPU affinity, e.g. "1" or "0,2-3" (env RMC_CPUS)
 };
 
 void addCommonOptions(CLI::App& app, CommonOptions& options);
@@ -79,6 +81,14 @@ struct ServiceSetup {
 using SectionValidator = std::function<void(const ServiceSetup& setup, std::vector<std::string>& errors)>;
 ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
                               const SectionValidator& validate_section = {});
+
+// The real-time set-up of a service (rmc/rt/realtime.hpp): SCHED_FIFO at --rt-priority (env RMC_RT_PRIORITY),
+// mlockall, --cpu affinity (env RMC_CPUS). Called before the participant exists, so the vendors' threads inherit
+// it. The launcher's recorder never runs real time.
+rmc::rt::RealTimeReport applyServiceRealTime(const CommonOptions& options, std::uint8_t role);
+
+// On an unsecured domain any participant can publish on every topic: say so once at start (README "Security").
+void warnIfUnsecured(const ServiceSetup& setup);
 
 // spdlog logger named after the instance, on stderr, at the given level.
 std::shared_ptr<spdlog::logger> makeLogger(const std::string& instance, const std::string& level);

@@ -1,5 +1,5 @@
-// rmc-estimator: the dynamics estimator. Runs the estimation law of the scenario's scheme (parameter
-// adaptation phi_hat, bound estimates delta_hat / epsilon, disturbance estimate d_hat).
+// rmc-estimator: the dynamics estimator. Runs the estimation law of the scheme (parameter adaptation phi_hat,
+// bound estimates delta_hat / epsilon, disturbance estimate d_hat).
 //
 // @system rmc-estimator
 //   in   rmc/<robot>/joint_state  JointState     real time: BE, keep last 1, deadline 2 T, lease 50 ms
@@ -9,200 +9,118 @@
 //   Lockstep: reliable keep-all; estimate_k = update(estimate_{k-1}, joint_state k, setpoint k,
 //   tau_measured of joint_state k = the torque applied over [t_{k-1}, t_k)).
 //
-// If joint_state or setpoint is missing past its deadline the estimate freezes (no update, nothing
-// published) and the status says DEGRADED with the reason; it resumes when both are back.
-#include <spdlog/spdlog.h>
-
-#include <thread>
-
-#include "../common/service.hpp"
-#include "../common/step_buffer.hpp"
-#include "rmc/control/scheme.hpp"
+// The logic is rmc::core::EstimatorCore (services/core/), fed from the data callbacks: estimate k is computed
+// and written on the vendor's receive thread as soon as joint_state k (and setpoint k) are there.
+#include "../kit/kit.hpp"
+#include "rmc/core/estimator_core.hpp"
 
 namespace rmc::services {
 namespace {
 
-namespace ctl = rmc::control;
-
 class EstimatorService {
  public:
   explicit EstimatorService(const ServiceSetup& setup)
-      : setup_(setup),
-        participant_(tr::makeParticipant(setup.participant)),
-        status_(*participant_, setup),
-        state_sub_(*participant_, setup.robot, setup.qos[tr::TopicId::kJointState]),
-        setpoint_sub_(*participant_, setup.robot, setup.qos[tr::TopicId::kSetpoint]),
-        estimate_pub_(*participant_, setup.robot, setup.qos[tr::TopicId::kEstimate]),
-        board_(*participant_, setup.robot, setup.qos[tr::TopicId::kStatus]),
-        n_(setup.scenario.controller_model.dof()) {
-    const auto& scenario = setup.scenario;
-    if (!scenario.scheme->make_estimation_law)
-      throw std::runtime_error("scheme " + scenario.scheme->id +
-                               " has no estimation law: run no estimator for it (rmc launch does not start one)");
-    law_ = scenario.scheme->make_estimation_law(scenario.controller_model, scenario.gains);
-    law_->initialize(scenario.initial_estimate, estimate_);
-    q_ = Eigen::VectorXd::Zero(n_);
-    qd_ = q_;
-    q_d_ = q_;
-    qd_d_ = q_;
-    qdd_d_ = q_;
-    tau_ = q_;
-    message_.robot.assign(setup.robot);
-    message_.scheme.assign(scenario.scheme->id);
-    lockstep_ = setup.mode == tr::Mode::kLockstep;
+      : kit_(setup),
+        core_(coreConfig(setup)),
+        estimate_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kEstimate]) {
+    state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
+    setpoint_sub_ = kit_.subscribe<tr::TopicId::kSetpoint>(setup.qos[tr::TopicId::kSetpoint], [this] { onSetpoint(); });
   }
 
   int run() {
-    status_.setState(tr::service_state::kWaiting, "waiting for joint_state and setpoint");
-    if (lockstep_) {
-      const int expected = 1 + (setup_.with_recorder ? 1 : 0);
-      while (!stopRequested() && !(estimate_pub_.matched() >= expected && state_sub_.matched() >= 1 &&
-                                   setpoint_sub_.matched() >= 1)) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        status_.publish();
-      }
+    const ServiceSetup& setup = kit_.setup();
+    if (kit_.lockstep()) {
+      const int expected = 1 + (setup.with_recorder ? 1 : 0);
+      if (!kit_.waitUntil(
+              [&] {
+                return estimate_pub_.matched() >= expected && state_sub_->matched() >= 1 && setpoint_sub_->matched() >= 1;
+              },
+              "waiting for joint_state, setpoint and the estimate's readers"))
+        return kit_.shutdown(0);
     }
-    status_.setState(tr::service_state::kRunning, "running " + setup_.scenario.scheme->id + " estimation law");
-    while (!stopRequested()) {
-      drainSetpoints();
-      if (!pending_ && !takeState()) {
-        state_sub_.waitForData(std::chrono::milliseconds(lockstep_ ? 5 : 20));
-        housekeeping();
-        if (lockstep_ && bridgeExited()) break;
-        continue;
-      }
-      const tr::Setpoint* sp = setpoints_.find(state_.step);
-      if (sp && sp->session != session_) sp = nullptr;
-      if (!sp) {
-        if (lockstep_) {
-          setpoint_sub_.waitForData(std::chrono::milliseconds(5));
-          if (bridgeExited()) break;
-          continue;
-        }
-        // Real time: setpoint k is published a step ahead; without it, freeze this step.
-        freeze("setpoint missing for step " + std::to_string(state_.step));
-        pending_ = false;
-        housekeeping();
-        continue;
-      }
-      // Real time: the torques of HOLD / STOPPING are the supervisor's, not the scheme's: adapting on them
-      // would corrupt the estimate. Freeze until the bridge is ACTIVE again.
-      if (!lockstep_ && state_.supervisor_state != tr::supervisor::kActive) {
-        freeze(std::string("bridge supervisor ") + tr::supervisor::name(state_.supervisor_state));
-        pending_ = false;
-        housekeeping();
-        continue;
-      }
-      update(*sp);
-      pending_ = false;
-      housekeeping();
+    kit_.status().setState(tr::service_state::kRunning, "running " + setup.scenario.scheme->id + " estimation law");
+    kit_.enableCallbacks();
+    {
+      const std::lock_guard lock(kit_.mutex());
+      onSetpoint();
+      onState();
     }
+    kit_.run(std::chrono::milliseconds(kit_.lockstep() ? 5 : 10), [this](std::int64_t now) { return housekeeping(now); });
     // Lockstep: the recorder must still get our last samples (a reliable writer that exits drops unacked ones).
-    if (lockstep_) estimate_pub_.waitForAcknowledgments(std::chrono::seconds(2));
-    status_.setState(tr::service_state::kExited, "exited");
-    status_.flush();
-    return 0;
+    if (kit_.lockstep()) estimate_pub_.waitForAcknowledgments(std::chrono::seconds(2));
+    return kit_.shutdown(0);
   }
 
  private:
-  bool bridgeExited() { return lockstep_end_.reached(board_, session_, last_step_, setup_.steps); }
+  static rmc::core::EstimatorCoreConfig coreConfig(const ServiceSetup& setup) {
+    rmc::core::EstimatorCoreConfig c;
+    c.model = &setup.scenario.controller_model;
+    c.scheme = setup.scenario.scheme;
+    c.gains = setup.scenario.gains;
+    c.initial_estimate = setup.scenario.initial_estimate;
+    c.lockstep = setup.mode == tr::Mode::kLockstep;
+    c.robot = setup.robot;
+    c.period_s = setup.period_s;
+    const tr::QosProfile& q = setup.qos[tr::TopicId::kJointState];
+    c.input_timeout_ns = (q.watchdog.count() ? q.watchdog : q.deadline).count();
+    if (c.input_timeout_ns <= 0) c.input_timeout_ns = static_cast<std::int64_t>(2e9 * setup.period_s);
+    const std::int64_t lease = q.liveliness_lease.count();
+    c.bridge_timeout_ns = lease > 0 ? lease : 50'000'000;
+    return c;
+  }
 
-
-  void drainSetpoints() {
-    while (setpoint_sub_.take(setpoint_in_)) {
-      status_.countReceived();
-      if (setpoint_in_.robot.view() != setup_.robot) {
-        reject("setpoint: robot \"" + setpoint_in_.robot.str() + "\", expected \"" + setup_.robot + "\"");
-        continue;
-      }
-      if (!tr::validate(setpoint_in_, n_, &why_)) {
-        reject("setpoint: " + why_);
-        continue;
-      }
-      setpoints_.put(setpoint_in_);
+  // Callbacks (vendor thread, kit mutex held).
+  void onState() {
+    std::uint64_t writer = 0;
+    while (state_sub_->take(state_in_, &writer)) {
+      const std::int64_t now = tr::monotonicNs();
+      kit_.countInput(core_.onJointState(state_in_, writer, now), now);
+    }
+    stepIfReady(tr::monotonicNs());
+  }
+  void onSetpoint() {
+    std::uint64_t writer = 0;
+    while (setpoint_sub_->take(setpoint_in_, &writer)) {
+      const std::int64_t now = tr::monotonicNs();
+      kit_.countInput(core_.onSetpoint(setpoint_in_, writer, now), now);
+    }
+    if (kit_.lockstep()) stepIfReady(tr::monotonicNs());
+  }
+  void stepIfReady(std::int64_t now) {
+    while (core_.step(now, message_)) {
+      message_.stamp_ns = tr::wallClockNs();
+      if (estimate_pub_.write(message_)) kit_.status().countPublished();
+      kit_.status().setLastStep(message_.step);
     }
   }
 
-  bool takeState() {
-    const bool got = takeJointState(state_sub_, setup_, status_, state_in_, state_, lockstep_);
-    if (!got) return false;
-    if (state_.session != session_) {
-      spdlog::info("following bridge session {:08x}: estimate restarts from its initial value", state_.session);
-      session_ = state_.session;
-      status_.setSession(session_);
-      law_->initialize(setup_.scenario.initial_estimate, estimate_);
-      last_step_ = -1;
+  bool housekeeping(std::int64_t now) {
+    {
+      const std::lock_guard lock(kit_.mutex());
+      core_.tick(now);
+      state_sub_->watchdogExpired(now);
+      setpoint_sub_->watchdogExpired(now);
+      kit_.status().setSession(core_.session());
+      kit_.status().setDeadlineMisses(static_cast<std::uint32_t>(state_sub_->status().deadline_missed +
+                                                                 setpoint_sub_->status().deadline_missed));
+      kit_.status().setWatchdogTrips(
+          static_cast<std::uint32_t>(state_sub_->watchdogTrips() + setpoint_sub_->watchdogTrips()));
+      kit_.syncStatus(core_.state(), core_.detail(), core_.statusVersion());
     }
-    pending_ = true;
+    if (kit_.lockstep())
+      return !lockstep_end_.reached(kit_.board(), core_.session(), core_.lastStep(), kit_.setup().steps);
     return true;
   }
 
-  void update(const tr::Setpoint& sp) {
-    if (state_.step <= last_step_) return;   // already done (duplicate)
-    state_.q.copyTo(q_);
-    state_.qd.copyTo(qd_);
-    state_.tau_measured.copyTo(tau_);
-    sp.q_d.copyTo(q_d_);
-    sp.qd_d.copyTo(qd_d_);
-    sp.qdd_d.copyTo(qdd_d_);
-    const ctl::EstimationInput input{static_cast<long>(state_.step), state_.t, state_.period, q_, qd_, q_d_, qd_d_,
-                                     qdd_d_, tau_};
-    law_->update(input, estimate_);
-    message_.session = session_;
-    message_.stamp_ns = tr::wallClockNs();
-    fillEstimate(estimate_, message_);
-    message_.step = state_.step;
-    if (estimate_pub_.write(message_)) status_.countPublished();
-    last_step_ = state_.step;
-    status_.setLastStep(last_step_);
-    if (frozen_) {
-      frozen_ = false;
-      status_.setState(tr::service_state::kRunning, "inputs back: estimating");
-    }
-  }
-
-  void freeze(const std::string& why) {
-    if (!frozen_) {
-      frozen_ = true;
-      status_.setState(tr::service_state::kDegraded, "frozen: " + why);
-    }
-  }
-
-  void housekeeping() {
-    if (!lockstep_) {
-      const std::int64_t now = tr::monotonicNs();
-      if (state_sub_.watchdogExpired(now) && session_ != 0) freeze("joint_state missing past its deadline");
-      if (setpoint_sub_.watchdogExpired(now) && session_ != 0) freeze("setpoint missing past its deadline");
-    }
-    status_.setDeadlineMisses(
-        static_cast<std::uint32_t>(state_sub_.status().deadline_missed + setpoint_sub_.status().deadline_missed));
-    status_.setWatchdogTrips(static_cast<std::uint32_t>(state_sub_.watchdogTrips() + setpoint_sub_.watchdogTrips()));
-    status_.publish();
-  }
-
-  void reject(const std::string& why) { status_.reject(why); }
-
-  LockstepEnd lockstep_end_;
-  const ServiceSetup& setup_;
-  std::unique_ptr<tr::Participant> participant_;
-  StatusReporter status_;
-  tr::Subscriber<tr::TopicId::kJointState> state_sub_;
-  tr::Subscriber<tr::TopicId::kSetpoint> setpoint_sub_;
+  ServiceKit kit_;
+  rmc::core::EstimatorCore core_;
   tr::Publisher<tr::TopicId::kEstimate> estimate_pub_;
-  StatusBoard board_;
-  int n_;
-  std::unique_ptr<ctl::EstimationLaw> law_;
-  ctl::Estimate estimate_;
-  Eigen::VectorXd q_, qd_, q_d_, qd_d_, qdd_d_, tau_;
-  tr::JointState state_in_, state_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> state_sub_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kSetpoint>> setpoint_sub_;
+  tr::JointState state_in_;
   tr::Setpoint setpoint_in_;
-  std::unique_ptr<StepBuffer<tr::Setpoint>> setpoints_holder_ = std::make_unique<StepBuffer<tr::Setpoint>>();
-  StepBuffer<tr::Setpoint>& setpoints_ = *setpoints_holder_;
   tr::Estimate message_;
-  std::string why_;
-  std::uint32_t session_ = 0;
-  std::int64_t last_step_ = -1;
-  bool lockstep_ = false, pending_ = false, frozen_ = false;
+  LockstepEnd lockstep_end_;
 };
 
 }  // namespace
@@ -210,20 +128,10 @@ class EstimatorService {
 
 int main(int argc, char** argv) {
   using namespace rmc::services;
-  CLI::App app{"rmc-estimator: the dynamics estimator (estimation law of the scenario's scheme)"};
-  CommonOptions options;
-  addCommonOptions(app, options);
-  CLI11_PARSE(app, argc, argv);
-  installSignalHandlers();
-  try {
-    ServiceSetup setup = makeServiceSetup(options, rmc::transport::role::kEstimator);
-    makeLogger(setup.instance, options.log_level);
-    EstimatorService service(setup);
-    const int code = service.run();
-    armShutdownWatchdog(3.0, code);
-    return code;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rmc-estimator: error: %s\n", e.what());
-    return 1;
-  }
+  return serviceMain(argc, argv, rmc::transport::role::kEstimator,
+                     "rmc-estimator: the dynamics estimator (estimation law of the scheme)", {},
+                     [](const ServiceSetup& setup, const CommonOptions&) {
+                       EstimatorService service(setup);
+                       return service.run();
+                     });
 }

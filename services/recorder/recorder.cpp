@@ -5,6 +5,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rmc/core/controller_core.hpp"
+#include "rmc/dynamics/data.hpp"
+
 namespace rmc::services {
 
 struct Recorder::Storage {
@@ -12,13 +15,11 @@ struct Recorder::Storage {
   std::vector<tr::Setpoint> setpoints;
   std::vector<tr::Estimate> estimates;
   std::vector<tr::TorqueCommand> commands;
-  std::vector<tr::Diagnostics> diagnostics;
-  std::vector<char> have_state, have_setpoint, have_estimate, have_command, have_diagnostics;
+  std::vector<char> have_state, have_setpoint, have_estimate, have_command;
   tr::JointState state;
   tr::Setpoint setpoint;
   tr::Estimate estimate;
   tr::TorqueCommand command;
-  tr::Diagnostics diagnostic;
 };
 
 namespace {
@@ -40,7 +41,6 @@ Recorder::Recorder(tr::Participant& participant, const ServiceSetup& setup)
       setpoint_sub_(participant, setup.robot, recorderQos(setup, tr::TopicId::kSetpoint)),
       estimate_sub_(participant, setup.robot, recorderQos(setup, tr::TopicId::kEstimate)),
       command_sub_(participant, setup.robot, recorderQos(setup, tr::TopicId::kTorqueCommand)),
-      diagnostics_sub_(participant, setup.robot, recorderQos(setup, tr::TopicId::kDiagnostics)),
       storage_(std::make_unique<Storage>()),
       has_estimator_(static_cast<bool>(setup.scenario.scheme->make_estimation_law)) {
   const std::size_t n = static_cast<std::size_t>(setup.steps) + 1;
@@ -49,19 +49,17 @@ Recorder::Recorder(tr::Participant& participant, const ServiceSetup& setup)
   s.setpoints.resize(n);
   s.estimates.resize(n);
   s.commands.resize(n);
-  s.diagnostics.resize(n);
   s.have_state.assign(n, 0);
   s.have_setpoint.assign(n, 0);
   s.have_estimate.assign(n, 0);
   s.have_command.assign(n, 0);
-  s.have_diagnostics.assign(n, 0);
 }
 
 Recorder::~Recorder() = default;
 
 bool Recorder::inputsMatched() const {
   return state_sub_.matched() >= 1 && setpoint_sub_.matched() >= 1 && command_sub_.matched() >= 1 &&
-         diagnostics_sub_.matched() >= 1 && (!has_estimator_ || estimate_sub_.matched() >= 1);
+         (!has_estimator_ || estimate_sub_.matched() >= 1);
 }
 
 void Recorder::announce() { status_.setState(tr::service_state::kRunning, "recording"); }
@@ -105,7 +103,6 @@ void Recorder::poll() {
   drain(setpoint_sub_, s.setpoint, s.setpoints, s.have_setpoint);
   drain(estimate_sub_, s.estimate, s.estimates, s.have_estimate);
   drain(command_sub_, s.command, s.commands, s.have_command);
-  drain(diagnostics_sub_, s.diagnostic, s.diagnostics, s.have_diagnostics);
   status_.publish();
 }
 
@@ -114,7 +111,7 @@ std::size_t Recorder::rows() const {
   std::size_t k = 0;
   const std::size_t steps = static_cast<std::size_t>(setup_.steps);
   while (k < steps && s.have_state[k] && s.have_state[k + 1] && s.have_setpoint[k] && s.have_command[k] &&
-         s.have_diagnostics[k] && (!has_estimator_ || s.have_estimate[k]))
+         (!has_estimator_ || s.have_estimate[k]))
     ++k;
   return k;
 }
@@ -131,7 +128,6 @@ rmc::sim::RunRecord Recorder::record() const {
     else if (!s.have_state[k + 1]) missing = "joint_state " + std::to_string(k + 1);
     else if (!s.have_setpoint[k]) missing = "setpoint " + std::to_string(k);
     else if (!s.have_command[k]) missing = "torque_command " + std::to_string(k);
-    else if (!s.have_diagnostics[k]) missing = "diagnostics " + std::to_string(k);
     else missing = "estimate " + std::to_string(k);
     throw std::runtime_error("recorder: the run is incomplete: " + std::to_string(k) + " of " +
                              std::to_string(setup_.steps) + " rows, first missing sample: " + missing);
@@ -142,8 +138,37 @@ rmc::sim::RunRecord Recorder::record() const {
   Eigen::VectorXd v;
   rmc::control::Estimate estimate;
   const tr::Estimate* last_estimate = nullptr;
+  // V against the plant's truth is computed here, where the truth is (the controller never has it): a shadow of
+  // the controller's core, fed the samples the controller used in the order it used them (setpoint k, estimate
+  // k-1, joint_state k), evaluates the scheme's Lyapunov function before each step exactly as `rmc sim` does.
+  // Lockstep: bit for bit the controller's law; real time: from the recorded samples.
+  const Eigen::VectorXd phi_true = rmc::sim::truePlantParameters(setup_.scenario);
+  rmc::dynamics::Data truth_data(setup_.scenario.plant_model);
+  rmc::core::ControllerCoreConfig shadow_config;
+  shadow_config.model = &setup_.scenario.controller_model;
+  shadow_config.scheme = setup_.scenario.scheme;
+  shadow_config.gains = setup_.scenario.gains;
+  shadow_config.initial_estimate = setup_.scenario.initial_estimate;
+  shadow_config.lockstep = lockstep;
+  shadow_config.robot = setup_.robot;
+  shadow_config.period_s = setup_.period_s;
+  shadow_config.estimate_deadline_periods = setup_.qos_settings.estimate_deadline_periods;
+  shadow_config.bridge_timeout_ns = std::numeric_limits<std::int64_t>::max() / 4;   // no loss in replay
+  rmc::core::ControllerCore shadow(shadow_config,
+                                   rmc::core::LyapunovTruth{&setup_.scenario.plant_model, &truth_data, &phi_true});
+  tr::TorqueCommand shadow_command;
+  tr::Diagnostics shadow_diagnostics;
+  std::int64_t replay_ns = 0;
   for (std::size_t k = 0; k < static_cast<std::size_t>(setup_.steps); ++k) {
     if (has_estimator_ && s.have_estimate[k]) last_estimate = &s.estimates[k];
+    double lyapunov = std::numeric_limits<double>::quiet_NaN();
+    if (s.have_state[k]) {
+      replay_ns += static_cast<std::int64_t>(setup_.period_s * 1e9);
+      if (s.have_setpoint[k]) shadow.onSetpoint(s.setpoints[k], 1, replay_ns);
+      if (has_estimator_ && k > 0 && s.have_estimate[k - 1]) shadow.onEstimate(s.estimates[k - 1], 1, replay_ns);
+      shadow.onJointState(s.states[k], 1, replay_ns);
+      if (shadow.step(replay_ns, shadow_command, shadow_diagnostics)) lyapunov = shadow_diagnostics.lyapunov;
+    }
     if (!(s.have_state[k] && s.have_state[k + 1] && s.have_setpoint[k] && s.have_command[k])) continue;
     const tr::JointState& state = s.states[k];
     const tr::JointState& next = s.states[k + 1];
@@ -161,7 +186,7 @@ rmc::sim::RunRecord Recorder::record() const {
     r.qdd_d.push_back(v);
     next.tau_measured.copyTo(v);
     r.tau.push_back(v);
-    r.lyapunov.push_back(s.have_diagnostics[k] ? s.diagnostics[k].lyapunov : std::numeric_limits<double>::quiet_NaN());
+    r.lyapunov.push_back(lyapunov);
     estimate = rmc::control::Estimate{};
     if (last_estimate) copyEstimate(*last_estimate, estimate);
     r.phi_hat.push_back(estimate.phi_hat);

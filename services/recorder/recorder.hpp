@@ -1,10 +1,11 @@
 // The recorder: assembles the run record of `rmc sim` (same rows, same columns) from the topics of a
 // distributed run. Row k: t, q, qd of joint_state k; q_d, qd_d, qdd_d of setpoint k; tau = tau_measured of
-// joint_state k+1 (the torque applied over [t_k, t_k+1)); V of diagnostics k; the estimate of step k;
+// joint_state k+1 (the torque applied over [t_k, t_k+1)); V_k against the plant's truth (computed here by a
+// shadow of the controller's core: the truth never reaches the controller); the estimate of step k;
 // saturated = torque_command k saturated || joint_state k+1 tau_clamped.
 //
 // @system recorder (inside `rmc launch`)
-//   in  joint_state, setpoint, estimate, torque_command, diagnostics (the mode's QoS; lockstep: reliable keep all)
+//   in  joint_state, setpoint, estimate, torque_command (the mode's QoS; lockstep: reliable keep all)
 //   out status (role recorder, instance "recorder")
 #pragma once
 
@@ -42,7 +43,6 @@ class Recorder {
   tr::Subscriber<tr::TopicId::kSetpoint> setpoint_sub_;
   tr::Subscriber<tr::TopicId::kEstimate> estimate_sub_;
   tr::Subscriber<tr::TopicId::kTorqueCommand> command_sub_;
-  tr::Subscriber<tr::TopicId::kDiagnostics> diagnostics_sub_;
   std::unique_ptr<Storage> storage_;
   std::uint32_t session_ = 0;
   bool has_estimator_ = false;

@@ -272,7 +272,7 @@ TEST_P(RealTime, KillControllerStopsWithinBoundAndRestartResumesWithoutJump) {
 TEST_P(RealTime, HotStandbyTakesOverWithoutAStop) {
   const int d = domain(136);
   Observer observer(dds(), d);
-  Process bridge("bridge", serviceArgs(dds(), d));
+  Process bridge("bridge", serviceArgs(dds(), d, {"--controllers", "controller-a,controller-b"}));
   Process trajectory("trajectory", serviceArgs(dds(), d));
   Process estimator("estimator", serviceArgs(dds(), d));
   Process primary("controller", serviceArgs(dds(), d, {"--name", "controller-a", "--strength", "100"}));
@@ -299,6 +299,10 @@ TEST_P(RealTime, HotStandbyTakesOverWithoutAStop) {
   EXPECT_EQ(bridge.stop(), 0);
 }
 
+// A hostile participant on the unsecured domain: garbage commands (NaN, +-inf, 1e300, wrong sizes, another
+// robot) from an unknown id and from an impersonator of the running controller's id, and fake joint states
+// with the bridge's own session. None of it reaches the driver, none of it stops the robot (it is not the
+// commanding controller), every service stays up and counts the refused samples.
 TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
   const int d = domain(138);
   Observer observer(dds(), d);
@@ -316,6 +320,8 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
   ASSERT_TRUE(observer.waitFor([&] { return fuzz_commands.matched() >= 1 && fuzz_states.matched() >= 3; }, 10s))
       << "fuzz writers not matched: torque_command " << fuzz_commands.matched() << ", joint_state "
       << fuzz_states.matched();
+  const std::size_t events_before = observer.safety_events.size();
+  const std::size_t history_before = observer.history.size();
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const double bad_values[] = {nan, inf, -inf, 1e300, 1e6, -500.0};
   std::mt19937 random(7);
@@ -326,36 +332,38 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
     c.robot.assign(round % 10 == 9 ? "not_panda" : "panda");
     c.session = latest.session;
     c.step = latest.step + 1;
-    c.strength = 1000;   // stronger than the real controller: the bridge must look at it
-    c.controller_id.assign("fuzzer");
+    c.strength = 1000;   // stronger than the real controller
+    c.controller_id.assign(round % 2 ? "fuzzer" : "controller");   // unknown, and an impersonator
     std::vector<double> tau(round % 7 == 3 ? 5 : 7, 0.0);
     tau[random() % tau.size()] = bad_values[random() % 6];
     c.tau.assign(tau.data(), tau.size());
     fuzz_commands.write(c);
-    tr::JointState s = latest;
-    s.q[random() % 7] = bad_values[random() % 3];
+    tr::JointState s = latest;   // the bridge's own session: a second writer
+    s.q[random() % 7] = round % 4 ? 0.3 : bad_values[random() % 3];
     if (round % 5 == 0) s.qd.resize(3);
     if (round % 11 == 0) s.robot.assign("other_robot");
+    if (round % 13 == 0) s.period = round % 2 ? 0.0 : 1e6;
     fuzz_states.write(s);
     std::this_thread::sleep_for(2ms);
   }
   observer.waitFor([] { return false; }, 500ms);
   observer.expectEveryAppliedTorqueSafe();
-  int non_finite = 0, out_of_range = 0;
-  for (const auto& e : observer.safety_events) {
-    non_finite += e.reason == tr::reason::kCommandNonFinite;
-    out_of_range += e.reason == tr::reason::kCommandOutOfRange;
-  }
-  EXPECT_GT(non_finite, 0);
-  EXPECT_GT(out_of_range, 0);
+  for (std::size_t i = events_before; i < observer.safety_events.size(); ++i)
+    EXPECT_NE(observer.safety_events[i].to_state, tr::supervisor::kStopping)
+        << "a hostile peer stopped the robot: " << observer.safety_events[i].detail.c_str();
+  for (std::size_t i = history_before; i < observer.history.size(); ++i)
+    ASSERT_EQ(observer.history[i].supervisor_state, tr::supervisor::kActive) << "step " << observer.history[i].step;
   ASSERT_TRUE(observer.waitFor([&] {
     const auto* b = observer.status("bridge");
     const auto* c = observer.status("controller");
-    return b && c && b->samples_rejected > 0 && c->samples_rejected > 0;
+    const auto* t = observer.status("trajectory");
+    return b && c && t && b->samples_rejected > 0 && c->samples_rejected > 0 && t->samples_rejected > 0;
   }, 3s)) << "rejections not counted in the status";
-  std::printf("[ measured ] %s: safety events non-finite %d, out-of-range %d; bridge rejected %u, controller "
-              "rejected %u\n", dds().c_str(), non_finite, out_of_range, observer.status("bridge")->samples_rejected,
-              observer.status("controller")->samples_rejected);
+  std::printf("[ measured ] %s: bridge rejected %u, controller rejected %u, trajectory rejected %u; %zu safety "
+              "events, robot ACTIVE throughout\n",
+              dds().c_str(), observer.status("bridge")->samples_rejected,
+              observer.status("controller")->samples_rejected, observer.status("trajectory")->samples_rejected,
+              observer.safety_events.size() - events_before);
   // Nobody crashed.
   EXPECT_TRUE(bridge.alive());
   EXPECT_TRUE(controller.alive());

@@ -134,7 +134,7 @@ int command(tr::Participant& p, const Args& a, std::int64_t end_ns) {
   tr::JointState state;
   tr::TorqueCommand cmd;
   cmd.robot.assign(a.robot);
-  cmd.controller_id.assign("intruder");
+  cmd.controller_id.assign("controller");   // the id the bridge accepts: only DDS Security keeps an intruder out
   cmd.strength = 1000;   // stronger than any real controller
   long n_states = 0, n_commands = 0;
   std::int64_t blind_step = 0;

@@ -5,7 +5,7 @@
 #include <array>
 #include <cstdint>
 
-namespace rmc::services {
+namespace rmc::core {
 
 template <class Message, std::size_t N = 64>
 class StepBuffer {
@@ -43,4 +43,4 @@ class StepBuffer {
   bool have_any_ = false;
 };
 
-}  // namespace rmc::services
+}  // namespace rmc::core

@@ -1,0 +1,123 @@
+// The bridge's logic without transport or driver: the session, the commanding controller (hot-standby
+// arbitration, the configured controller ids, one writer per id), the safety requesters, and the safety
+// supervisor, the last thing before the driver. Time is injected. rmc-bridge calls it from its clock (begin a
+// cycle, decide it when the answer window closes) and from the torque_command callback (a command may decide
+// the cycle the moment it arrives); tests call it directly.
+//
+// Per cycle k: beginCycle(k) -> the joint_state to publish -> onCommand()* -> decided? -> torque for the driver.
+// A cycle is decided by the first command of the strongest controller heard recently (a weaker standby's command
+// decides it only once the stronger one has been silent for two cycles, or when the window closes).
+//
+// Hostile or broken peers: commands of an unknown controller id, of a second writer claiming a known id, of
+// another robot or session are refused and counted without touching the supervisor; an invalid command (size,
+// non-finite, out of range, a controller fault) stops the robot only when it comes from the commanding
+// controller. Every change of the commanding controller is a safety event (REASON_CONTROLLER_CHANGED).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/core/input_check.hpp"
+#include "rmc/dynamics/model.hpp"
+
+namespace rmc::bridge {
+
+namespace tr = rmc::transport;
+
+struct BridgeCoreConfig {
+  std::string robot;
+  double period_s = 1e-3;
+  bool lockstep = false;
+  // Controller ids whose commands are accepted; empty = any id (a warning at start: not for a real robot).
+  std::vector<std::string> controllers;
+  // Issuers whose safety requests are accepted; empty = any issuer. An entry ending in '*' is a prefix.
+  std::vector<std::string> safety_requesters;
+};
+
+class BridgeCore {
+ public:
+  BridgeCore(const rmc::dynamics::Model& model, BridgeCoreConfig config, SupervisorConfig supervisor,
+             std::uint32_t session);
+
+  SafetySupervisor& supervisor() { return *supervisor_; }
+  std::uint32_t session() const { return session_; }
+  int dof() const { return n_; }
+
+  // INIT -> HOLD at the first measurement.
+  void start(const Eigen::VectorXd& q, std::int64_t step);
+
+  // Cycle k begins with measurement (q, qd, tau_measured): fills `state` (everything but the stamp).
+  void beginCycle(std::int64_t k, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                  const Eigen::VectorXd& tau_measured, bool tau_clamped, tr::JointState& state);
+
+  // A torque_command arrived at now_ns from `writer`. Returns the verdict (for counting and the log); `decided`
+  // becomes true when cycle k can be decided now (lockstep: the command of step k arrived; real time: the
+  // strongest controller's command arrived).
+  rmc::core::InputResult onCommand(const tr::TorqueCommand& command, std::uint64_t writer, std::int64_t now_ns,
+                                   bool& decided);
+
+  // Decides cycle k (with the chosen command, or none): runs the supervisor. `tau_out` is for the driver.
+  // Idempotent per cycle: true the first time, false if it was already decided.
+  bool decide(std::int64_t k, double t, Eigen::VectorXd& tau_out);
+  bool decided() const { return decided_step_ == cycle_step_; }
+  bool haveCommand() const { return have_command_; }
+  std::int64_t commandArrivalNs() const { return command_arrival_ns_; }
+  bool lastCycleClamped() const { return clamped_; }
+
+  rmc::core::InputResult onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step);
+  void livelinessLost(std::int64_t step);   // the commanding controllers' writers lost liveliness
+  void driverError(std::int64_t step, const char* what);
+
+  // Supervisor transitions and the bridge's own warnings, oldest first.
+  bool popEvent(SupervisorEvent& event);
+  std::uint32_t protectiveStops() const { return protective_stops_; }
+  // The cause of the current state (joint_state.safety_reason): NONE while ACTIVE.
+  std::uint16_t lastReason() const { return last_reason_; }
+  const tr::Name& commandingController() const { return commanding_; }
+
+ private:
+  bool controllerAllowed(const tr::Name& id) const;
+  bool requesterAllowed(const tr::Name& issuer) const;
+  void noteController(std::int32_t strength, std::int64_t step);
+  void drainSupervisor();
+  void pushEvent(const SupervisorEvent& event);
+  void warn(std::uint16_t reason, std::int64_t step, const char* detail);
+
+  const rmc::dynamics::Model& model_;
+  BridgeCoreConfig config_;
+  int n_;
+  std::unique_ptr<SafetySupervisor> supervisor_;
+  std::uint32_t session_;
+  // The cycle being decided.
+  std::int64_t cycle_step_ = -1, decided_step_ = -2;
+  bool have_command_ = false, clamped_ = false;
+  tr::TorqueCommand command_{};
+  Eigen::VectorXd command_tau_, q_, qd_;   // the cycle's command and measurement
+  std::int64_t command_arrival_ns_ = 0;
+  // Arbitration between controllers.
+  std::int32_t strongest_strength_ = -1;
+  std::int64_t strongest_seen_step_ = -100;
+  tr::Name commanding_;
+  // One writer per controller id (ids are not authenticated; binding them to the first writer heard stops a
+  // second participant from using a running controller's id).
+  struct Binding {
+    tr::Name id;
+    std::uint64_t writer = 0;
+    std::int64_t last_ns = 0;
+  };
+  std::array<Binding, 16> bindings_{};
+  std::size_t binding_count_ = 0;
+  std::int64_t binding_takeover_ns_ = 50'000'000;
+  // Events.
+  std::array<SupervisorEvent, 64> events_{};
+  std::size_t event_head_ = 0, event_count_ = 0;
+  std::uint32_t protective_stops_ = 0;
+  std::uint16_t last_reason_ = 0;
+};
+
+}  // namespace rmc::bridge

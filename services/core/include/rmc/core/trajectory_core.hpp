@@ -1,0 +1,81 @@
+// The trajectory generator's logic, without transport (injected clock). Setpoint k is a pure function of t_k and
+// the goals: the configured trajectory first, then goals from the `goal` topic, each refused with the reason
+// (naming the key and the joint) when its positions, velocities or accelerations are not finite or leave the
+// robot's limits.
+//
+// On joint_state k (of the followed bridge) it produces setpoint k + 1 (one step of look-ahead, so the
+// controller never waits for it), and on the first joint_state of a session setpoint k as well.
+// Real time: the configured trajectory starts when the bridge first applies commands (ACTIVE); after a
+// protective stop (the bridge counts them in joint_state.protective_stops) and after a bridge restart (a new
+// session once one was followed) the setpoint holds the measured position until a new goal.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "rmc/core/input_check.hpp"
+#include "rmc/core/writer_follower.hpp"
+#include "rmc/dynamics/model.hpp"
+#include "rmc/sim/trajectory.hpp"
+
+namespace rmc::core {
+
+struct TrajectoryCoreConfig {
+  const rmc::dynamics::Model* model = nullptr;
+  rmc::sim::TrajectorySpec initial;          // the configured trajectory (from t = 0)
+  Eigen::VectorXd initial_start;             // its start (the robot's initial position)
+  rmc::sim::TrajectoryLimits limits;         // goals respect these (URDF velocity, acceleration limits)
+  bool lockstep = false;
+  std::string robot;
+  double period_s = 1e-3;
+  std::int64_t bridge_timeout_ns = 50'000'000;
+};
+
+class TrajectoryCore {
+ public:
+  // Throws std::invalid_argument when the configured trajectory itself is invalid (checkReference).
+  explicit TrajectoryCore(TrajectoryCoreConfig config);
+  ~TrajectoryCore();
+
+  // joint_state k: validated, followed; then takeSetpoints() returns the setpoints to publish.
+  InputResult onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t now_ns);
+  // At most two per joint_state (k on a new session, k + 1). Returns how many were written to `out`.
+  std::size_t takeSetpoints(std::array<tr::Setpoint, 2>& out);
+
+  // A goal: accepted (it drives the setpoints from its start time) or refused with the reason.
+  InputResult onGoal(const tr::Goal& goal, std::int64_t now_ns);
+
+  std::uint8_t state() const { return service_state_; }
+  const tr::Text& detail() const { return detail_; }
+  std::uint64_t statusVersion() const { return status_version_; }
+  std::uint32_t session() const { return session_; }
+  std::int64_t lastStep() const { return last_step_; }
+  std::uint32_t goalId() const { return goal_id_; }
+
+ private:
+  void holdMeasured(const char* why);
+  void produce(std::int64_t step, double t);
+  void setDetail(const char* format, ...) __attribute__((format(printf, 2, 3)));
+
+  TrajectoryCoreConfig config_;
+  int n_;
+  std::unique_ptr<rmc::sim::Trajectory> trajectory_;
+  Eigen::VectorXd q_d_, qd_d_, qdd_d_;
+  tr::JointState state_{};
+  WriterFollower bridge_;
+  std::array<tr::Setpoint, 2> out_{};
+  std::size_t out_count_ = 0;
+  std::uint32_t session_ = 0, goal_id_ = 0, protective_stops_ = 0;
+  std::uint8_t last_supervisor_state_ = 0;
+  double last_t_ = 0.0, time_offset_ = 0.0;
+  bool started_ = false, stopping_seen_ = false;
+  std::int64_t last_step_ = -1;
+  std::uint8_t service_state_ = 0;
+  tr::Text detail_;
+  std::uint64_t status_version_ = 0;
+};
+
+}  // namespace rmc::core

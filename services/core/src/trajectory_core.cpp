@@ -1,0 +1,189 @@
+#include "rmc/core/trajectory_core.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdarg>
+#include <cstdio>
+#include <stdexcept>
+
+namespace rmc::core {
+
+namespace sim = rmc::sim;
+
+TrajectoryCore::TrajectoryCore(TrajectoryCoreConfig config) : config_(std::move(config)), bridge_(config_.bridge_timeout_ns) {
+  if (!config_.model) throw std::invalid_argument("TrajectoryCore: a model is required");
+  n_ = config_.model->dof();
+  trajectory_ = std::make_unique<sim::Trajectory>(config_.initial, config_.initial_start);
+  if (std::string e = sim::checkReference(*trajectory_, *config_.model, config_.limits, "trajectory"); !e.empty())
+    throw std::invalid_argument(e);
+  q_d_ = Eigen::VectorXd::Zero(n_);
+  qd_d_ = q_d_;
+  qdd_d_ = q_d_;
+  service_state_ = tr::service_state::kRunning;   // ready: the bridge waits for RUNNING peers
+  setDetail("ready: waiting for the bridge's joint_state");
+}
+
+TrajectoryCore::~TrajectoryCore() = default;
+
+void TrajectoryCore::setDetail(const char* format, ...) {
+  char text[tr::Text::kCapacity + 1];
+  va_list arguments;
+  va_start(arguments, format);
+  std::vsnprintf(text, sizeof text, format, arguments);
+  va_end(arguments);
+  detail_.assignTruncated(text);
+  ++status_version_;
+}
+
+void TrajectoryCore::holdMeasured(const char* why) {
+  sim::TrajectorySpec spec;
+  spec.kind = sim::TrajectoryKind::kHold;
+  state_.q.copyTo(spec.target);
+  trajectory_ = std::make_unique<sim::Trajectory>(spec, spec.target);
+  goal_id_ = 0;
+  spdlog::warn("{} (step {}): holding the measured position; send a goal to continue", why, state_.step);
+  setDetail("%s at step %lld: holding the measured position until a new goal", why,
+            static_cast<long long>(state_.step));
+}
+
+void TrajectoryCore::produce(std::int64_t step, double t) {
+  trajectory_->evaluate(started_ ? t - time_offset_ : 0.0, q_d_, qd_d_, qdd_d_);
+  tr::Setpoint& m = out_[out_count_++];
+  m.robot.assign(config_.robot);
+  m.session = session_;
+  m.step = step;
+  m.t = t;
+  m.goal_id = goal_id_;
+  m.q_d.assign(q_d_);
+  m.qd_d.assign(qd_d_);
+  m.qdd_d.assign(qdd_d_);
+  last_t_ = t;
+}
+
+InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t now_ns) {
+  out_count_ = 0;
+  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s);
+  if (!check.accepted()) return check;
+  if (bridge_.offer(writer, now_ns) == WriterFollower::Decision::kSecondWriter)
+    return InputResult::make(Verdict::kSecondWriter,
+                             "joint_state: a second writer (session %08x) while following the bridge of session %08x: "
+                             "refused",
+                             m.session, session_);
+  if (m.session == session_ && m.step <= state_.step)
+    return InputResult::make(Verdict::kIgnored, "joint_state: step %lld not after %lld", static_cast<long long>(m.step),
+                             static_cast<long long>(state_.step));
+  state_ = m;
+  if (m.session != session_) {
+    const bool restarted = session_ != 0;
+    session_ = m.session;
+    started_ = config_.lockstep;
+    time_offset_ = 0.0;
+    // Stops of an older session say nothing about this one.
+    last_supervisor_state_ = m.supervisor_state;
+    protective_stops_ = m.protective_stops;
+    stopping_seen_ = false;
+    service_state_ = tr::service_state::kRunning;
+    setDetail("following bridge session %08x", session_);
+    // Real time, the bridge restarted: the robot is wherever it is now, not at the start, so hold it there.
+    if (restarted && !config_.lockstep) holdMeasured("the bridge restarted (new session)");
+    produce(m.step, m.t);
+  }
+  // Real time: the configured trajectory starts when the bridge first applies commands (ACTIVE), not at the
+  // bridge's t = 0 (until then the robot is held, and a trajectory already under way would kick it).
+  if (!started_ && m.supervisor_state == tr::supervisor::kActive) {
+    started_ = true;
+    time_offset_ = m.t;
+    spdlog::info("bridge ACTIVE at t = {:.3f} s: the trajectory starts", m.t);
+  }
+  if (!config_.lockstep) {
+    // A protective stop (the bridge counts them): drop the trajectory and hold where the robot comes to rest,
+    // so a restarted controller resumes without a jump and the robot never races to catch up.
+    if (m.protective_stops != protective_stops_) {
+      protective_stops_ = m.protective_stops;
+      stopping_seen_ = true;
+    }
+    if (m.supervisor_state == tr::supervisor::kStopping) stopping_seen_ = true;
+    if (stopping_seen_ && m.supervisor_state != tr::supervisor::kStopping) {
+      stopping_seen_ = false;
+      holdMeasured("the bridge stopped the robot");
+    }
+    last_supervisor_state_ = m.supervisor_state;
+  }
+  last_step_ = m.step;
+  const std::int64_t next = m.step + 1;
+  produce(next, static_cast<double>(next) * m.period);   // the expression of runClosedLoop's t_k
+  return InputResult::accept();
+}
+
+std::size_t TrajectoryCore::takeSetpoints(std::array<tr::Setpoint, 2>& out) {
+  const std::size_t count = out_count_;
+  for (std::size_t i = 0; i < count; ++i) out[i] = out_[i];
+  out_count_ = 0;
+  return count;
+}
+
+InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t /*now_ns*/) {
+  auto refuse = [&](const std::string& why) {
+    setDetail("goal %u refused: %s", goal.goal_id, why.c_str());
+    return InputResult::make(Verdict::kRejected, "goal %u from \"%s\" refused: %s", goal.goal_id, goal.issuer.c_str(),
+                             why.c_str());
+  };
+  if (goal.robot.view() != config_.robot)
+    return refuse("robot \"" + goal.robot.str() + "\", expected \"" + config_.robot + "\"");
+  if (goal.goal_id == 0) return refuse("goal_id: expected > 0");
+  std::string why;
+  if (!tr::validate(goal, static_cast<std::size_t>(n_), &why)) return refuse(why);
+  const auto& model = *config_.model;
+  // In the trajectory's own time (real time: the bridge's t minus the start offset).
+  const double start_time = std::max(goal.start_time, last_t_) - (started_ ? time_offset_ : 0.0);
+  if (!std::isfinite(start_time) || std::fabs(start_time) > 1e9)
+    return refuse("start_time: " + std::to_string(goal.start_time) + " s, expected a finite time within 1e9 s");
+  Eigen::VectorXd start(n_), unused_v(n_), unused_a(n_);
+  trajectory_->evaluate(start_time, start, unused_v, unused_a);
+  if (!goal.start.empty()) goal.start.copyTo(start);
+  sim::TrajectorySpec spec;
+  spec.start_time_s = start_time;
+  switch (goal.kind) {
+    case tr::goal_kind::kHold:
+      spec.kind = sim::TrajectoryKind::kHold;
+      goal.target.copyTo(spec.target);
+      if (std::string e = sim::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
+      break;
+    case tr::goal_kind::kQuintic:
+      spec.kind = sim::TrajectoryKind::kQuintic;
+      goal.target.copyTo(spec.target);
+      spec.duration_s = goal.duration;
+      if (!(goal.duration > 0.0) || goal.duration > 1e6)
+        return refuse("duration: " + std::to_string(goal.duration) + " s, expected > 0 and <= 1e6 s");
+      if (std::string e = sim::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
+      if (std::string e = sim::checkWithinJointLimits(model, start, "goal start"); !e.empty()) return refuse(e);
+      break;
+    case tr::goal_kind::kSine:
+      spec.kind = sim::TrajectoryKind::kSine;
+      goal.center.copyTo(spec.center);
+      goal.amplitude.copyTo(spec.amplitude);
+      goal.frequency.copyTo(spec.frequency_hz);
+      break;
+  }
+  std::unique_ptr<sim::Trajectory> next;
+  try {
+    spec.respect_limits = true;
+    spec.limits = config_.limits;
+    next = std::make_unique<sim::Trajectory>(spec, start);
+  } catch (const std::exception& e) {
+    return refuse(e.what());
+  }
+  // Positions, velocities and accelerations finite and within the limits, at all times (a sine is not
+  // stretched: an amplitude of 1e-300 at 1e300 Hz has finite positions and an infinite acceleration).
+  if (std::string e = sim::checkReference(*next, model, config_.limits, "goal"); !e.empty()) return refuse(e);
+  for (const sim::TimeScaling& scaling : next->timeScaling()) spdlog::warn("goal {}: {}", goal.goal_id, scaling.message);
+  trajectory_ = std::move(next);
+  goal_id_ = goal.goal_id;
+  spdlog::info("goal {} from \"{}\" accepted (kind {}, from t = {:.3f} s)", goal.goal_id, goal.issuer.str(),
+               static_cast<int>(goal.kind), start_time);
+  setDetail("following goal %u", goal.goal_id);
+  return InputResult::accept();
+}
+
+}  // namespace rmc::core
