@@ -17,10 +17,12 @@ endfunction()
 rmc_add_gtest(rmc_test_dynamics
   dynamics/identities_test.cpp
   dynamics/urdf_model_builder_test.cpp
+  dynamics/urdf_validation_test.cpp
   dynamics/inertial_parameters_test.cpp
   dynamics/kinematics_test.cpp
   math/sincos_test.cpp)
 target_link_libraries(rmc_test_dynamics PRIVATE rmc_test_support)
+target_link_libraries(rmc_test_dynamics PRIVATE tinyxml2::tinyxml2)   # urdf_validation_test edits real URDFs
 
 rmc_add_gtest(rmc_test_kdl dynamics/kdl_agreement_test.cpp)
 target_link_libraries(rmc_test_kdl PRIVATE rmc_test_support)

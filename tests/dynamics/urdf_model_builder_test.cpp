@@ -175,7 +175,7 @@ TEST(UrdfModelBuilder, NegativeMassNamesTheLink) {
   const std::string message = errorOf(twoLink(
       "revolute", R"(<inertial><mass value="-2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>)"));
   EXPECT_NE(message.find("link 'l2'"), std::string::npos) << message;
-  EXPECT_NE(message.find("mass -2"), std::string::npos) << message;
+  EXPECT_NE(message.find("<mass value=\"-2\">"), std::string::npos) << message;
 }
 
 TEST(UrdfModelBuilder, NonPositiveDefiniteInertiaNamesTheLink) {

@@ -49,6 +49,15 @@ struct JointLimits {
   double effort = 0.0;     // [N m] or [N]; 0 = unknown
   double damping = 0.0;    // URDF <dynamics damping>: viscous [N m s/rad]; not part of rigid-body dynamics
   double friction = 0.0;   // URDF <dynamics friction>: Coulomb [N m]
+  // URDF <safety_controller> (the ROS soft limits): soft position limits [rad] or [m] inside [lower, upper]
+  // (the loader clamps them there, with a warning), -inf/+inf without a safety controller and for continuous
+  // joints; k_position [1/s] and k_velocity [N m s/rad] or [N s/m] are the gains of the ROS safety law
+  // (velocity bounded by -k_position (q - soft limit), effort by -k_velocity (qd - velocity bound)).
+  bool has_safety_controller = false;
+  double soft_lower = -std::numeric_limits<double>::infinity();
+  double soft_upper = std::numeric_limits<double>::infinity();
+  double k_position = 0.0;
+  double k_velocity = 0.0;
   bool hasPositionLimits() const { return lower > -std::numeric_limits<double>::infinity(); }
   bool velocityKnown() const { return velocity > 0.0; }
   bool effortKnown() const { return effort > 0.0; }
