@@ -1,5 +1,4 @@
-#include <spdlog/spdlog.h>
-
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -33,7 +32,10 @@ dyn::Model loadModel(const DynamicsOptions& o) {
   options.gravity = Eigen::Vector3d(o.gravity[0], o.gravity[1], o.gravity[2]);
   options.strict_physical_consistency = o.strict;
   dyn::Model model = dyn::buildModelFromUrdfFile(o.urdf, options);
-  for (const std::string& w : model.warnings) spdlog::warn("{}: {}", o.urdf, w);
+  // Warnings go to stderr: stdout carries only the JSON lines.
+  for (const std::string& w : model.warnings) {
+    std::cerr << "rmc dynamics: warning: " << o.urdf << ": " << w << "\n";
+  }
   return model;
 }
 
@@ -50,6 +52,18 @@ json matrixJson(const Eigen::Ref<const Eigen::MatrixXd>& m) {
 }
 
 double limitJson(double v) { return v; }
+
+// A limit that may be infinite (null in JSON, which has no infinity).
+json finiteOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// The URDF <safety_controller> of a joint, or null.
+json safetyControllerJson(const dyn::JointLimits& l) {
+  if (!l.has_safety_controller) return nullptr;
+  return {{"soft_lower_limit", finiteOrNull(l.soft_lower)},
+          {"soft_upper_limit", finiteOrNull(l.soft_upper)},
+          {"k_position", l.k_position},
+          {"k_velocity", l.k_velocity}};
+}
 
 json infoJson(const dyn::Model& model) {
   json joints = json::array();
@@ -69,7 +83,8 @@ json infoJson(const dyn::Model& model) {
                   {"velocity", l.velocityKnown() ? json(l.velocity) : json(nullptr)},
                   {"effort", l.effortKnown() ? json(l.effort) : json(nullptr)},
                   {"damping", l.damping},
-                  {"friction", l.friction}};
+                  {"friction", l.friction},
+                  {"safety_controller", safetyControllerJson(l)}};
     joints.push_back(joint);
   }
   json phi_names = json::array();

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -121,12 +122,82 @@ TEST(DynamicsCli, InfoListsJointsLimitsAndPhi) {
   EXPECT_EQ(info["phi"].size(), 70u);
 }
 
+TEST(DynamicsCli, InfoPrintsTheSafetyController) {
+  const Result r = run("dynamics --info --urdf " + kPanda, "");
+  ASSERT_EQ(r.exit_code, 0);
+  const json info = json::parse(r.out);
+  const json& safety = info["joints"][3]["safety_controller"];
+  ASSERT_TRUE(safety.is_object()) << info["joints"][3];
+  EXPECT_EQ(safety["soft_lower_limit"].get<double>(), -3.0718);
+  EXPECT_EQ(safety["soft_upper_limit"].get<double>(), -0.0698);
+  EXPECT_EQ(safety["k_position"].get<double>(), 100.0);
+  EXPECT_EQ(safety["k_velocity"].get<double>(), 40.0);
+  // A robot without one prints null.
+  const Result ur5 =
+      run("dynamics --info --urdf " + std::string(RMC_SOURCE_DIR) + "/config/robots/ur5.urdf", "");
+  ASSERT_EQ(ur5.exit_code, 0);
+  EXPECT_TRUE(json::parse(ur5.out)["joints"][0]["safety_controller"].is_null());
+}
+
+TEST(DynamicsCli, InvalidNumberInTheUrdfExitsWithTheLoadersMessageOnStderr) {
+  std::ifstream panda(kPanda);
+  std::string xml((std::istreambuf_iterator<char>(panda)), std::istreambuf_iterator<char>());
+  const std::string mass = "<mass value=\"3.228604\" />";
+  xml.replace(xml.find(mass), mass.size(), "<mass value=\"NaN\" />");
+  const std::string path = ::testing::TempDir() + "rmc_cli_nan_mass.urdf";
+  std::ofstream(path) << xml;
+  const std::string err_path = ::testing::TempDir() + "rmc_cli_nan_mass.txt";
+  const Result r = rmc::test::runCommand(std::string(RMC_BINARY_DIR) + "/bin/rmc dynamics --info --urdf " +
+                                         path + " 2>" + err_path);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.out, "");
+  std::ifstream err_file(err_path);
+  const std::string err((std::istreambuf_iterator<char>(err_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(err.find(path), std::string::npos) << err;
+  EXPECT_NE(err.find("link 'panda_link3'"), std::string::npos) << err;
+  EXPECT_NE(err.find("<mass value=\"NaN\">"), std::string::npos) << err;
+}
+
 TEST(DynamicsCli, BaseAndTipRestrictTheChain) {
   const Result r = run("dynamics --info --urdf " + kPanda + " --base panda_link3 --tip panda_link7", "");
   ASSERT_EQ(r.exit_code, 0);
   const json info = json::parse(r.out);
   ASSERT_EQ(info["dof"].get<int>(), 4);
   EXPECT_EQ(info["joint_names"][0], "panda_joint4");
+}
+
+// Issue 10, item 11: the loader's warnings (planar2: unknown effort and velocity limits; puma560: unknown
+// limits and the triangle inequality of link 3) go to stderr; stdout carries only the JSON lines.
+TEST(DynamicsCli, StdoutIsOnlyJsonLinesWhenTheLoaderWarns) {
+  for (const std::string robot : {"planar2", "puma560"}) {
+    const std::string urdf = std::string(RMC_SOURCE_DIR) + "/config/robots/" + robot + ".urdf";
+    const rmc::dynamics::Model model = rmc::dynamics::buildModelFromUrdfFile(urdf);
+    ASSERT_FALSE(model.warnings.empty()) << robot << " no longer has loader warnings: pick another robot";
+    std::string vector = "[";
+    for (int i = 0; i < model.dof(); ++i) vector += std::string(i ? "," : "") + "0";
+    vector += "]";
+    const std::string state = R"({"q":)" + vector + R"(,"qd":)" + vector + R"(,"qdd":)" + vector + "}";
+    const std::string input_path = ::testing::TempDir() + "rmc_cli_stdout_" + robot + ".jsonl";
+    const std::string stderr_path = ::testing::TempDir() + "rmc_cli_stderr_" + robot + ".txt";
+    std::ofstream(input_path) << state << "\n" << state << "\n";
+    for (const std::string& arguments :
+         {std::string("dynamics --urdf ") + urdf, "dynamics --info --urdf " + urdf}) {
+      const Result r = rmc::test::runCommand(std::string(RMC_BINARY_DIR) + "/bin/rmc " + arguments + " < " +
+                                             input_path + " 2>" + stderr_path);
+      ASSERT_EQ(r.exit_code, 0) << arguments;
+      std::istringstream out(r.out);
+      std::string line;
+      int count = 0;
+      while (std::getline(out, line)) {
+        ++count;
+        EXPECT_TRUE(json::accept(line)) << robot << ": stdout line " << count << " is not JSON: " << line;
+      }
+      EXPECT_EQ(count, arguments.find("--info") == std::string::npos ? 2 : 1) << r.out;
+      std::ifstream err_file(stderr_path);
+      const std::string err((std::istreambuf_iterator<char>(err_file)), std::istreambuf_iterator<char>());
+      EXPECT_NE(err.find(model.warnings.front()), std::string::npos) << "warnings belong on stderr:\n" << err;
+    }
+  }
 }
 
 TEST(DynamicsCli, BadUrdfExitsNonZero) {
