@@ -24,6 +24,16 @@ rmc_add_gtest(rmc_test_dynamics
 target_link_libraries(rmc_test_dynamics PRIVATE rmc_test_support)
 target_link_libraries(rmc_test_dynamics PRIVATE tinyxml2::tinyxml2)   # urdf_validation_test edits real URDFs
 
+# Seeded URDF loader fuzzing, bounded in cases and time (label fuzz).
+add_executable(rmc_test_urdf_fuzz dynamics/urdf_fuzz_test.cpp)
+target_link_libraries(rmc_test_urdf_fuzz PRIVATE rmc::dynamics rmc_warnings tinyxml2::tinyxml2
+                      GTest::gtest GTest::gtest_main)
+target_include_directories(rmc_test_urdf_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(rmc_test_urdf_fuzz PRIVATE ${RMC_TEST_DEFINITIONS})
+gtest_discover_tests(rmc_test_urdf_fuzz DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 300 LABELS fuzz)
+
 rmc_add_gtest(rmc_test_kdl dynamics/kdl_agreement_test.cpp)
 target_link_libraries(rmc_test_kdl PRIVATE rmc_test_support)
 
