@@ -223,3 +223,8 @@ foreach(vendor cyclonedds fastdds)
   set_tests_properties(cli.safety.${vendor} PROPERTIES LABELS "cli;dds;multiprocess" TIMEOUT 120 RUN_SERIAL TRUE
                        SKIP_RETURN_CODE 77 FIXTURES_REQUIRED dds_shm)
 endforeach()
+
+# ---- ros2 / mcap / view (issue 15) begin
+# ROS 2 layouts and the rmc-ros2 mirror, MCAP recording and replay, the live view (docs/ros2.md).
+add_subdirectory(ros2)
+# ---- ros2 / mcap / view (issue 15) end
