@@ -17,5 +17,11 @@ void registerLaunchCommands(CLI::App& app);
 void registerGoalCommands(CLI::App& app);
 // rmc safety: operator safety requests to the bridge (safety_command.cpp)
 void registerSafetyCommands(CLI::App& app);
+// `rmc record`: rmc's topics (and the ROS 2 mirror's) into an MCAP file; --csv: a recording's run record.
+void registerRecordCommands(CLI::App& app);
+// `rmc replay`: republishes an MCAP recording on DDS with its timing.
+void registerReplayCommands(CLI::App& app);
+// `rmc view`: live plots and health of the running robot in the browser.
+void registerViewCommands(CLI::App& app);
 
 }  // namespace rmc::cli

@@ -58,6 +58,7 @@ struct LaunchOptions {
   std::vector<std::string> start_order;   // --start-order: services in this order (tests: any order works)
   double start_delay_s = 0.0;             // --start-delay between two starts
   std::string manifest;                   // --manifest
+  bool ros2 = false;                      // --ros2: also start rmc-ros2, the ROS 2 mirror (docs/ros2.md)
   std::string host;                       // --host
   bool print = false;                     // --print
 };
@@ -803,6 +804,12 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
       add(service, {});
     }
   }
+  if (o.ros2) {   // the ROS 2 mirror: a reader of the loop's topics, started after the four services
+    ProcessPlan p;
+    p.instance = p.service = "ros2";
+    p.args = argsFor("ros2", "ros2");
+    plan.processes.push_back(p);
+  }
   if (o.print) {
     for (const ProcessPlan& p : plan.processes) std::printf("%s: %s\n", p.instance.c_str(), commandLine(p.args).c_str());
     return 0;
@@ -839,6 +846,7 @@ void registerLaunchCommands(CLI::App& app) {
                      "Deployment manifest (deploy/README.md): start the services of one host and supervise them")
       ->check(CLI::ExistingFile);
   launch->add_option("--host", options->host, "With --manifest: the host whose services to start (default: the only one)");
+  launch->add_flag("--ros2", options->ros2, "Also start rmc-ros2, the ROS 2 mirror on the same domain (docs/ros2.md)");
   launch->add_flag("--print", options->print, "Print the command lines of the services instead of starting them");
   launch->callback([options, launch] {
     const int code = runLaunch(*options, *launch);

@@ -13,6 +13,9 @@ int main(int argc, char** argv) {
   rmc::cli::registerLaunchCommands(app);
   rmc::cli::registerGoalCommands(app);
   rmc::cli::registerSafetyCommands(app);
+  rmc::cli::registerRecordCommands(app);
+  rmc::cli::registerReplayCommands(app);
+  rmc::cli::registerViewCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -407,11 +407,11 @@ Manifest loadManifest(const std::string& path) {
   };
   if (!services) {
     r.error("services", "required: a map with bridge, trajectory, controller (and estimator, recorder)");
-  } else if (r.checkMap(services, "services", {"bridge", "trajectory", "estimator", "controller", "recorder"})) {
-    for (const char* service : {"bridge", "trajectory", "estimator"}) {
+  } else if (r.checkMap(services, "services", {"bridge", "trajectory", "estimator", "controller", "recorder", "ros2"})) {
+    for (const char* service : {"bridge", "trajectory", "estimator", "ros2"}) {   // ros2: the ROS 2 mirror (optional)
       const YAML::Node node = services[service];
       if (!node) {
-        if (std::string(service) != "estimator")
+        if (std::string(service) != "estimator" && std::string(service) != "ros2")
           r.error(std::string("services.") + service, "required: where and how the " + std::string(service) + " runs");
         continue;
       }

@@ -71,3 +71,25 @@ if(RMC_WITH_CYCLONEDDS)
   target_link_libraries(rmc_transport_all PRIVATE rmc_transport_cyclonedds)
   target_compile_definitions(rmc_transport_all PRIVATE RMC_WITH_CYCLONEDDS=1)
 endif()
+
+# ROS 2 message codecs and schemas, rmc's plain-CDR codec, MCAP (no vendor code): rmc-ros2, rmc record, replay
+# and view (issue 15; docs/ros2.md).
+file(GLOB RMC_ROS2_SOURCES CONFIGURE_DEPENDS src/ros2/*.cpp src/mcap/*.cpp)
+add_library(rmc_ros2 ${RMC_ROS2_SOURCES})
+add_library(rmc::ros2 ALIAS rmc_ros2)
+target_link_libraries(rmc_ros2 PUBLIC rmc_transport PRIVATE rmc_warnings)
+
+# Serialized-sample DDS endpoints on both vendors (rmc/raw_dds/raw_dds.hpp): vendor code, like the backends.
+add_library(rmc_raw_dds src/raw_dds/serialized_factory.cpp)
+add_library(rmc::raw_dds ALIAS rmc_raw_dds)
+target_link_libraries(rmc_raw_dds PUBLIC rmc_transport PRIVATE rmc_warnings)
+if(RMC_WITH_FASTDDS)
+  target_sources(rmc_raw_dds PRIVATE src/raw_dds/fastdds_serialized.cpp)
+  target_link_libraries(rmc_raw_dds PRIVATE fastrtps fastcdr)
+  target_compile_definitions(rmc_raw_dds PRIVATE RMC_WITH_FASTDDS=1)
+endif()
+if(RMC_WITH_CYCLONEDDS)
+  target_sources(rmc_raw_dds PRIVATE src/raw_dds/cyclonedds_serialized.cpp)
+  target_link_libraries(rmc_raw_dds PRIVATE rmc_msgs_cyclone rmc_ros2_msgs_cyclone CycloneDDS::ddsc)
+  target_compile_definitions(rmc_raw_dds PRIVATE RMC_WITH_CYCLONEDDS=1)
+endif()

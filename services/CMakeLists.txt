@@ -28,3 +28,10 @@ foreach(service rmc-trajectory rmc-estimator rmc-controller rmc-bridge)
 endforeach()
 target_link_libraries(rmc-bridge PRIVATE rmc_bridge_core)
 add_dependencies(rmc-bridge rmc_driver_sim)
+
+# rmc-ros2: the ROS 2 mirror (issue 15, docs/ros2.md); its testable core is rmc_ros2_mirror.
+add_library(rmc_ros2_mirror ros2/mirror.cpp)
+target_include_directories(rmc_ros2_mirror PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rmc_ros2_mirror PUBLIC rmc::ros2 rmc::sim rmc::dynamics rmc::transport PRIVATE rmc_warnings)
+add_executable(rmc-ros2 ros2/ros2_main.cpp)
+target_link_libraries(rmc-ros2 PRIVATE rmc_ros2_mirror rmc_service_common rmc::raw_dds rmc_warnings)

@@ -227,4 +227,5 @@ endforeach()
 # ---- ros2 / mcap / view (issue 15) begin
 # ROS 2 layouts and the rmc-ros2 mirror, MCAP recording and replay, the live view (docs/ros2.md).
 add_subdirectory(ros2)
+add_subdirectory(mcap)
 # ---- ros2 / mcap / view (issue 15) end
