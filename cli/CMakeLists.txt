@@ -18,7 +18,10 @@ add_dependencies(rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
 
 # ---- ros2 / mcap / view (issue 15) begin
 # rmc record / replay (MCAP) and rmc view (live page; cpp-httplib from Debian's libcpp-httplib-dev).
-find_path(RMC_HTTPLIB_INCLUDE httplib.h REQUIRED)
+# Debian builds cpp-httplib as a shared library with OpenSSL, zlib and brotli support: its pkg-config file
+# carries the matching compile definitions.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(RMC_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/view/page/index.html)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/view/page/index.html RMC_VIEW_PAGE)
 configure_file(view/page_resource.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/view_page_resource.cpp @ONLY)
@@ -27,7 +30,6 @@ target_include_directories(rmc_view_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rmc_view_core PUBLIC rmc_ros2_mirror rmc::transport PRIVATE nlohmann_json::nlohmann_json rmc_warnings)
 target_sources(rmc PRIVATE record_command.cpp replay_command.cpp view_command.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/view_page_resource.cpp)
-target_include_directories(rmc SYSTEM PRIVATE ${RMC_HTTPLIB_INCLUDE})
-target_link_libraries(rmc PRIVATE rmc::ros2 rmc::raw_dds rmc_view_core)
+target_link_libraries(rmc PRIVATE rmc::ros2 rmc::raw_dds rmc_view_core PkgConfig::RMC_HTTPLIB)
 add_dependencies(rmc rmc-ros2)
 # ---- ros2 / mcap / view (issue 15) end

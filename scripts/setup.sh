@@ -20,7 +20,26 @@ packages=(
   iproute2 nftables openssl systemd
   # scripts: benchmark tables and the scheme comparison figure
   python3 python3-matplotlib
+  # rmc view (cpp-httplib) and its test in headless Chromium; curl for the tests' readiness checks
+  libcpp-httplib-dev chromium curl
 )
+
+# Test-only npm tools at pinned versions (tests/node_tools/package-lock.json: @mcap/core, Foxglove's ros2msg
+# parser and CDR reader, playwright-core for Debian's Chromium), never needed by the build. Skipped, and the
+# tests that need them skip with the reason, when npm is not installed.
+install_node_tools() {
+  local dir
+  dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/node_tools"
+  if ! command -v npm >/dev/null; then
+    echo "setup: npm not found: the MCAP and view tests that use node will be skipped"
+    return 0
+  fi
+  if [[ -f "$dir/node_modules/.package-lock.json" ]] && cmp -s "$dir/package-lock.json" "$dir/node_modules/.package-lock.json" 2>/dev/null; then
+    return 0
+  fi
+  echo "setup: npm ci in tests/node_tools (test-only tools)"
+  (cd "$dir" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error) || echo "setup: npm ci failed: those tests will be skipped"
+}
 
 missing=()
 for p in "${packages[@]}"; do
@@ -29,6 +48,7 @@ done
 
 if ((${#missing[@]} == 0)); then
   echo "setup: all ${#packages[@]} Debian packages are installed"
+  install_node_tools
   exit 0
 fi
 
@@ -41,3 +61,4 @@ echo "setup: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 "${run_as_root[@]}" apt-get update -qq
 "${run_as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_node_tools

@@ -228,4 +228,5 @@ endforeach()
 # ROS 2 layouts and the rmc-ros2 mirror, MCAP recording and replay, the live view (docs/ros2.md).
 add_subdirectory(ros2)
 add_subdirectory(mcap)
+add_subdirectory(view)
 # ---- ros2 / mcap / view (issue 15) end
