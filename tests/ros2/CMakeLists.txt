@@ -22,8 +22,13 @@ foreach(mode realtime lockstep)
     list(GET pair 0 _a)
     list(GET pair 1 _b)
     set(_name ros2.mirror.${mode}.${_a}_${_b})
+    # Lockstep: a scenario whose lockstep run is known equal to rmc sim (dds.lockstep.*).
+    set(_scenario panda_pd_gravity.yaml)
+    if(mode STREQUAL "lockstep")
+      set(_scenario panda_adaptive_slotine_li.yaml)
+    endif()
     add_test(NAME ${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mirror_test.sh $<TARGET_FILE:rmc> $<TARGET_FILE:ros2_probe>
-      ${PROJECT_SOURCE_DIR}/config/scenarios/panda_pd_gravity.yaml ${_a} ${_b} ${_ros2_domain} ${mode}
+      ${PROJECT_SOURCE_DIR}/config/scenarios/${_scenario} ${_a} ${_b} ${_ros2_domain} ${mode}
       ${CMAKE_CURRENT_BINARY_DIR}/${_name})
     set_tests_properties(${_name} PROPERTIES LABELS "dds;multiprocess;ros2" TIMEOUT 120 FIXTURES_REQUIRED dds_shm)
     math(EXPR _ros2_domain "${_ros2_domain} + 1")

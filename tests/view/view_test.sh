@@ -13,9 +13,9 @@ pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; rm -rf "$work/chromium-profile"; }
 trap cleanup EXIT
 fail() { echo "FAILED: $*" >&2; for f in "$work"/*.log; do echo "--- $f" >&2; tail -15 "$f" >&2; done; exit 1; }
-"$rmc" launch "$scenario" --realtime --loopback --domain "$domain" --duration 30 >"$work/launch.out" 2>"$work/launch.log" &
+"$rmc" launch "$scenario" --realtime --loopback --domain "$domain" --duration 120 >"$work/launch.out" 2>"$work/launch.log" &
 pids+=($!)
-"$rmc" view --port "$port" --scenario "$scenario" --loopback --domain "$domain" --duration 40 2>"$work/view.log" &
+"$rmc" view --port "$port" --scenario "$scenario" --loopback --domain "$domain" --duration 130 2>"$work/view.log" &
 pids+=($!)
 for i in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/config" >/dev/null 2>&1 && break; sleep 0.2; done
 sleep 4
