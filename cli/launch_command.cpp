@@ -82,7 +82,8 @@ int loopPriority(const CLI::App& app, int given, bool lockstep) {
 int servicePriority(int loop_priority, const std::string& service) {
   if (loop_priority <= 0) return 0;
   if (service == "bridge" || service == "controller") return loop_priority;
-  return std::max(1, loop_priority - 1);
+  if (service == "estimator" || service == "trajectory") return std::max(1, loop_priority - 1);
+  return 0;   // tools beside the loop (the ROS 2 mirror, a discovery server): never above anything else
 }
 const char* const kForwardedBoolFlags[] = {"--security"};
 

@@ -280,6 +280,11 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
       if (std::regex_search(text, std::regex("\\bStatusReporter\\s+\\w+_;"))) used.first.insert("rmc/*/status");
       if (std::regex_search(text, std::regex("\\bStatusBoard\\s+\\w+_;"))) used.second.insert("rmc/*/status");
       if (std::regex_search(text, std::regex("\\bSafetyEventWriter\\s+\\w+_;"))) used.first.insert("rmc/*/safety_event");
+      // The service kit (services/kit/kit.hpp) owns every service's status writer and status board.
+      if (std::regex_search(text, std::regex("\\bServiceKit\\s+\\w+_;"))) {
+        used.first.insert("rmc/*/status");
+        used.second.insert("rmc/*/status");
+      }
     }
     return used;
   };

@@ -165,7 +165,7 @@ struct ParticipantOptions {
   int domain_id = 0;                // 0..232
   std::string name;                 // participant / service instance name
   bool loopback_only = false;       // tests: 127.0.0.1 only (Cyclone: lo with multicast)
-  bool fastdds_shared_memory = true;  // Fast DDS shared-memory transport and data sharing
+  bool fastdds_shared_memory = false;  // Fast DDS shared-memory transport and data sharing (off: kill -9 of a peer stalls 2.9's SHM ports, README)
   std::uint32_t fastdds_initial_announcements = 20;
   std::string cyclonedds_config;    // XML; empty = built-in default (or CYCLONEDDS_URI)
   // Unicast discovery: IPv4 addresses of every host of the deployment (this one included). Non-empty: multicast
