@@ -9,6 +9,8 @@ packages=(
   # libraries of rmc
   libeigen3-dev liburdfdom-dev liburdfdom-headers-dev liburdfdom-tools libtinyxml2-dev libspdlog-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  # the second plant engine (MuJoCo 2.2.2; `plant.engine: mujoco`)
+  libmujoco-dev
   # tests and benchmarks (KDL is an independent reference, used only there)
   googletest libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libkdl-parser-dev libtinyxml-dev
   # DDS: Fast DDS 2.9 (+ fastddsgen, which needs a Java runtime) and Cyclone DDS 0.10 (+ idlc, ddsperf)

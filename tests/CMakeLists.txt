@@ -223,3 +223,12 @@ foreach(vendor cyclonedds fastdds)
   set_tests_properties(cli.safety.${vendor} PROPERTIES LABELS "cli;dds;multiprocess" TIMEOUT 120 RUN_SERIAL TRUE
                        SKIP_RETURN_CODE 77 FIXTURES_REQUIRED dds_shm)
 endforeach()
+
+# The MuJoCo plant engine (docs/sim.md "Plant engines"): its model against rmc's, the closed-loop claims on both
+# engines, and its step without allocation (its own binary: it replaces malloc).
+if(RMC_WITH_MUJOCO)
+  rmc_add_gtest(rmc_test_mujoco sim/mujoco/mujoco_model_test.cpp sim/mujoco/mujoco_closed_loop_test.cpp)
+  target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim)
+  rmc_add_gtest(rmc_test_mujoco_allocation sim/mujoco/mujoco_no_allocation_test.cpp)
+  target_link_libraries(rmc_test_mujoco_allocation PRIVATE rmc::control rmc::sim rmc_test_support)
+endif()

@@ -3,7 +3,10 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "rmc/dynamics/aba.hpp"
+#include "rmc/sim/rmc_plant_engine.hpp"
+#if RMC_WITH_MUJOCO
+#include "rmc/sim/mujoco_plant_engine.hpp"
+#endif
 
 namespace rmc::sim {
 
@@ -11,12 +14,52 @@ namespace {
 Eigen::VectorXd sizedOrZero(const Eigen::VectorXd& v, int n, const char* name) {
   if (v.size() == 0) return Eigen::VectorXd::Zero(n);
   if (v.size() != n) {
-    throw std::invalid_argument(std::string("plant ") + name + ": " + std::to_string(v.size()) + " values, expected " +
-                                std::to_string(n));
+    throw std::invalid_argument(std::string("plant ") + name + ": " + std::to_string(v.size()) +
+                                " values, expected " + std::to_string(n));
   }
   return v;
 }
+
+std::unique_ptr<PlantEngine> makeEngine(const rmc::dynamics::Model& model, const PlantOptions& options) {
+  switch (options.engine) {
+    case PlantEngineKind::kRmc:
+      return makeRmcPlantEngine(model, options);
+    case PlantEngineKind::kMujoco:
+#if RMC_WITH_MUJOCO
+      return std::make_unique<MujocoPlantEngine>(model, options);
+#else
+      throw std::invalid_argument(
+          "plant engine mujoco: rmc was built without MuJoCo "
+          "(install libmujoco-dev, e.g. with scripts/setup.sh, and configure again)");
+#endif
+  }
+  throw std::invalid_argument(
+      "plant engine: unknown kind (expected one of: " + std::string(plantEngineNames()) + ")");
+}
 }  // namespace
+
+const char* plantEngineName(PlantEngineKind kind) {
+  return kind == PlantEngineKind::kMujoco ? "mujoco" : "rmc";
+}
+
+std::optional<PlantEngineKind> plantEngineFromName(std::string_view name) {
+  if (name == "rmc") return PlantEngineKind::kRmc;
+  if (name == "mujoco") return PlantEngineKind::kMujoco;
+  return std::nullopt;
+}
+
+const char* plantEngineNames() {
+  return "rmc, mujoco";
+}
+
+bool plantEngineAvailable(PlantEngineKind kind) {
+#if RMC_WITH_MUJOCO
+  (void)kind;
+  return true;
+#else
+  return kind == PlantEngineKind::kRmc;
+#endif
+}
 
 Plant::Plant(rmc::dynamics::Model model, PlantOptions options)
     : model_(std::move(model)), data_(model_), options_(std::move(options)) {
@@ -27,11 +70,28 @@ Plant::Plant(rmc::dynamics::Model model, PlantOptions options)
   if (options_.effort_limits.size() == 0) options_.effort_limits = model_.effortLimits();
   sizedOrZero(options_.effort_limits, n, "effort limits");
   if (options_.substeps < 1) throw std::invalid_argument("plant substeps must be >= 1");
-  for (Eigen::VectorXd* v : {&q_, &qd_, &applied_, &total_, &disturbance_, &k1q_, &k1v_, &k2q_, &k2v_, &k3q_, &k3v_,
-                             &k4q_, &k4v_, &q_tmp_, &qd_tmp_}) {
-    *v = Eigen::VectorXd::Zero(n);
-  }
+  for (Eigen::VectorXd* v : {&q_, &qd_, &applied_, &disturbance_}) *v = Eigen::VectorXd::Zero(n);
+  engine_ = makeEngine(model_, options_);
 }
+
+Plant::Plant(const Plant& other)
+    : model_(other.model_),
+      data_(model_),
+      options_(other.options_),
+      engine_(other.engine_->clone()),
+      q_(other.q_),
+      qd_(other.qd_),
+      applied_(other.applied_),
+      disturbance_(other.disturbance_),
+      time_(other.time_),
+      clamped_(other.clamped_) {}
+
+Plant& Plant::operator=(const Plant& other) {
+  if (this != &other) *this = Plant(other);
+  return *this;
+}
+
+Plant::~Plant() = default;
 
 void Plant::reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
   q_ = q;
@@ -49,15 +109,6 @@ const Eigen::VectorXd& Plant::disturbanceAt(double t) {
   return disturbance_;
 }
 
-void Plant::acceleration(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& qdd) {
-  total_ = applied_ + disturbanceAt(t);
-  for (Eigen::Index i = 0; i < qd.size(); ++i) {
-    total_[i] -= options_.viscous_friction[i] * qd[i] +
-                 options_.coulomb_friction[i] * std::tanh(qd[i] / options_.coulomb_velocity);
-  }
-  qdd = rmc::dynamics::aba(model_, data_, q, qd, total_);
-}
-
 const Eigen::VectorXd& Plant::step(const Eigen::VectorXd& tau, double dt) {
   clamped_ = false;
   for (Eigen::Index i = 0; i < tau.size(); ++i) {
@@ -67,26 +118,7 @@ const Eigen::VectorXd& Plant::step(const Eigen::VectorXd& tau, double dt) {
     if (value < -limit) value = -limit, clamped_ = true;
     applied_[i] = value;
   }
-  const double h = dt / options_.substeps;
-  for (int s = 0; s < options_.substeps; ++s) {
-    const double t = time_ + s * h;
-    k1q_ = qd_;
-    acceleration(t, q_, qd_, k1v_);
-    q_tmp_ = q_ + 0.5 * h * k1q_;
-    qd_tmp_ = qd_ + 0.5 * h * k1v_;
-    k2q_ = qd_tmp_;
-    acceleration(t + 0.5 * h, q_tmp_, qd_tmp_, k2v_);
-    q_tmp_ = q_ + 0.5 * h * k2q_;
-    qd_tmp_ = qd_ + 0.5 * h * k2v_;
-    k3q_ = qd_tmp_;
-    acceleration(t + 0.5 * h, q_tmp_, qd_tmp_, k3v_);
-    q_tmp_ = q_ + h * k3q_;
-    qd_tmp_ = qd_ + h * k3v_;
-    k4q_ = qd_tmp_;
-    acceleration(t + h, q_tmp_, qd_tmp_, k4v_);
-    q_ += (h / 6.0) * (k1q_ + 2.0 * k2q_ + 2.0 * k3q_ + k4q_);
-    qd_ += (h / 6.0) * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
-  }
+  engine_->advance(time_, dt, applied_, q_, qd_);
   time_ += dt;
   return applied_;
 }

@@ -584,7 +584,23 @@ Scenario loadFromNode(YAML::Node root,
   const YAML::Node plant = root["plant"];
   const bool plant_ok = !plant || check.map(plant, "plant",
                                             {"urdf", "payload", "friction", "disturbance_torque",
-                                             "disturbance_start_s", "initial_q", "initial_qd"});
+                                             "disturbance_start_s", "initial_q", "initial_qd", "engine"});
+  if (plant_ok && plant && plant["engine"]) {
+    // Which engine integrates the plant (docs/sim.md "Plant engines"); everything else stays the same.
+    const YAML::Node engine = plant["engine"];
+    const std::optional<PlantEngineKind> kind =
+        engine.IsScalar() ? plantEngineFromName(engine.Scalar()) : std::optional<PlantEngineKind>();
+    if (!kind) {
+      check.error("plant.engine",
+                  "expected one of: " + std::string(plantEngineNames()) + ", got " + describe(engine));
+    } else if (!plantEngineAvailable(*kind)) {
+      check.error("plant.engine", std::string(plantEngineName(*kind)) +
+                                      ": this build of rmc has no MuJoCo (install libmujoco-dev, e.g. with "
+                                      "scripts/setup.sh, and configure again)");
+    } else {
+      s.plant_engine = *kind;
+    }
+  }
   std::optional<dyn::Model> plant_model;
   if (plant_ok && plant && plant["urdf"]) {
     plant_model = loadUrdf(plant["urdf"], "plant.urdf", base_directory, s.gravity, check, s.warnings,
@@ -740,6 +756,20 @@ Scenario loadFromNode(YAML::Node root,
   if (!check.errors.empty()) throw ScenarioError(check.errors);
   s.controller_model = std::move(*controller_model);
   s.plant_model = std::move(*plant_model);
+  if (s.plant_engine == PlantEngineKind::kMujoco) {
+    // MuJoCo compiles the URDF with its own parser: what it rejects (e.g. an inertia violating the triangle
+    // inequality) is a scenario error too, reported here rather than when the run starts.
+    try {
+      makePlant(s);
+    } catch (const std::exception& e) {
+      std::string message = e.what();
+      const std::string prefix = "plant engine mujoco: ";
+      if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+      for (std::size_t at = message.find('\n'); at != std::string::npos; at = message.find('\n', at))
+        message.replace(at, 1, "; ");
+      throw ScenarioError({"plant.engine: mujoco: " + message});
+    }
+  }
   return s;
 }
 
@@ -784,6 +814,15 @@ Plant makePlant(const Scenario& scenario) {
   options.disturbance_torque = scenario.disturbance_torque;
   options.disturbance_start_s = scenario.disturbance_start_s;
   // effort_limits left empty: the plant clamps to its URDF effort limits (unknown limits: no clamp).
+  options.engine = scenario.plant_engine;
+  if (scenario.plant_engine == PlantEngineKind::kMujoco) {
+    // MuJoCo compiles the plant's URDF itself and carries the payload as a body of its own.
+    options.urdf_path = scenario.plant_urdf_path;
+    if (scenario.payload.present) {
+      const PayloadSpec& payload = scenario.payload;
+      options.payload = PlantPayload{payload.link, payload.mass, payload.com, payload.inertia};
+    }
+  }
   Plant plant(scenario.plant_model, options);
   plant.reset(scenario.initial_q, scenario.initial_qd);
   return plant;

@@ -50,6 +50,7 @@ struct Scenario {
   Eigen::VectorXd disturbance_torque;                  // per joint, constant from disturbance_start_s on
   double disturbance_start_s = 0.0;
   Eigen::VectorXd initial_q, initial_qd;
+  PlantEngineKind plant_engine = PlantEngineKind::kRmc;  // plant.engine: which engine integrates the plant
 
   TrajectorySpec trajectory;
 
