@@ -231,4 +231,13 @@ if(RMC_WITH_MUJOCO)
   target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim)
   rmc_add_gtest(rmc_test_mujoco_allocation sim/mujoco/mujoco_no_allocation_test.cpp)
   target_link_libraries(rmc_test_mujoco_allocation PRIVATE rmc::control rmc::sim rmc_test_support)
+  # `rmc launch --lockstep` honours plant.engine through the sim driver: its CSV equals `rmc sim`'s (DDS domain 60).
+  add_test(NAME dds.lockstep.computed_torque.panda.mujoco
+    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
+            -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_computed_torque.yaml
+            "-DLAUNCH_ARGS=--domain;60;--loopback;--dds;cyclonedds" "-DSETS=plant.engine=mujoco"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/computed_torque.panda.mujoco
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/compare_lockstep.cmake)
+  set_tests_properties(dds.lockstep.computed_torque.panda.mujoco PROPERTIES LABELS "dds;multiprocess" TIMEOUT 300
+                       FIXTURES_REQUIRED dds_shm)
 endif()
