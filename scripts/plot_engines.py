@@ -3,7 +3,7 @@
 `plant.engine=mujoco`, docs/sim.md "Plant engines") and writes
 
   docs/engines_panda_payload.png   tracking error |q_d - q| per scheme on each engine, side by side, and the
-                                   difference of the two runs max_i |q_rmc,i - q_mujoco,i| over time
+                                   difference of the two runs so far, max over [0, t] and i of |q_rmc,i - q_mujoco,i|
   docs/engines_panda_payload.md    table: rms and max tracking error per scheme on each engine, and the largest
                                    difference of the joint angles between the engines
   docs/engines_panda_payload.csv   the same table as CSV
@@ -153,14 +153,18 @@ def main():
         difference = results[scheme].get("difference")
         if difference:
             t = results[scheme]["curves"]["rmc"][0]
-            axes[2].semilogy(t, [max(d, 1e-18) for d in difference], label=scheme, **style)
+            running, largest = [], 0.0
+            for d in difference:
+                largest = max(largest, d)
+                running.append(max(largest, 1e-18))
+            axes[2].semilogy(t, running, label=scheme, **style)
     for ax, engine in zip(axes[:2], ENGINES):
         if math.isfinite(lowest):
             ax.set_ylim(bottom=max(lowest / 3.0, 1e-9))
         ax.set_title(f"plant.engine: {engine}")
         ax.set_ylabel("tracking error |q_d - q| [rad]")
-    axes[2].set_title("difference of the runs (0 drawn at 1e-18)")
-    axes[2].set_ylabel("max_i |q_rmc,i - q_mujoco,i| [rad]")
+    axes[2].set_title("difference of the two runs so far (0 drawn at 1e-18)")
+    axes[2].set_ylabel("max over [0, t] and i of |q_rmc,i - q_mujoco,i| [rad]")
     axes[2].set_ylim(1e-18, 1.0)
     for ax in axes:
         ax.set_xlabel("t [s]")
