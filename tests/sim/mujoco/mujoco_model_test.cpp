@@ -218,3 +218,41 @@ TEST(MujocoScenario, UrdfMujocoRejectsIsAScenarioErrorNamingTheLink) {
 }
 
 }  // namespace
+
+namespace {
+
+// MuJoCo resets a state it finds bad to the initial pose; the engine reports NaN instead, as a diverged rmc
+// plant, and stays there (so `rmc sim` reports inf and the sim driver stops with an error).
+TEST(MujocoPlant, DivergedStateIsNaNAndStaysNaN) {
+  const Model model = rmc::dynamics::buildModelFromUrdfFile(robotPath("planar2"));  // no effort limits
+  PlantOptions options;
+  options.engine = rmc::sim::PlantEngineKind::kMujoco;
+  rmc::sim::Plant plant(model, options);
+  plant.reset(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(2));
+  plant.step(Eigen::VectorXd::Constant(2, 1e14), 1e-3);
+  EXPECT_TRUE(plant.q().array().isNaN().all()) << plant.q().transpose();
+  EXPECT_TRUE(plant.qd().array().isNaN().all());
+  plant.step(Eigen::VectorXd::Zero(2), 1e-3);
+  EXPECT_TRUE(plant.q().array().isNaN().all()) << "must not restart from the initial pose";
+  EXPECT_DOUBLE_EQ(plant.time(), 2e-3);
+}
+
+// A copy of a plant is a plant of its own: stepping one does not move the other, and both step alike.
+TEST(MujocoPlant, CopiesAreIndependentAndStepAlike) {
+  const Model model = rmc::dynamics::buildModelFromUrdfFile(robotPath("panda"));
+  PlantOptions options;
+  options.engine = rmc::sim::PlantEngineKind::kMujoco;
+  options.viscous_friction = Eigen::VectorXd::Constant(7, 0.2);
+  rmc::sim::Plant plant(model, options);
+  plant.reset(Eigen::VectorXd::Constant(7, -0.5), Eigen::VectorXd::Zero(7));
+  rmc::sim::Plant copy = plant;
+  const Eigen::VectorXd tau = Eigen::VectorXd::Constant(7, 1.0);
+  for (int k = 0; k < 10; ++k) plant.step(tau, 1e-3);
+  EXPECT_EQ(copy.q(), Eigen::VectorXd::Constant(7, -0.5));
+  for (int k = 0; k < 10; ++k) copy.step(tau, 1e-3);
+  EXPECT_EQ(copy.q(), plant.q());
+  EXPECT_EQ(copy.qd(), plant.qd());
+  EXPECT_EQ(copy.engineKind(), rmc::sim::PlantEngineKind::kMujoco);
+}
+
+}  // namespace
