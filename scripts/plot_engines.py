@@ -95,8 +95,10 @@ def write_table(rows, prefix, first_column="scheme"):
         for row in rows:
             writer.writerow(row)
     fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)
+    titles = [first_column, "rms, rmc [rad]", "rms, mujoco [rad]", "max, rmc [rad]", "max, mujoco [rad]",
+              "max \\|q_rmc − q_mujoco\\| [rad]"]
     with open(prefix + ".md", "w") as f:
-        f.write("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n")
+        f.write("| " + " | ".join(titles) + " |\n|" + "---|" * len(keys) + "\n")
         for row in rows:
             f.write("| " + " | ".join(fmt(row.get(k, "")) for k in keys) + " |\n")
 
