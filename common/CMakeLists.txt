@@ -38,18 +38,20 @@ target_link_libraries(rmc_sim PUBLIC rmc::control rmc::dynamics PRIVATE rmc_warn
 
 # Plant engine "mujoco" (docs/sim.md "Plant engines"): Debian's libmujoco-dev 2.2. Found by path: the package's
 # CMake config names an include folder that does not exist (/usr/include/libqhull_r), which CMake rejects.
-option(RMC_WITH_MUJOCO "Build the MuJoCo plant engine (needs libmujoco-dev)" ON)
+# RMC_MUJOCO_ENABLED (internal) tells tests/ whether the engine is built.
+option(RMC_WITH_MUJOCO "Build the MuJoCo plant engine when libmujoco-dev is installed" ON)
+set(RMC_MUJOCO_ENABLED OFF CACHE INTERNAL "")
 if(RMC_WITH_MUJOCO)
   find_path(RMC_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
   find_library(RMC_MUJOCO_LIBRARY mujoco)
   if(RMC_MUJOCO_INCLUDE_DIR AND RMC_MUJOCO_LIBRARY)
     message(STATUS "MuJoCo plant engine: ${RMC_MUJOCO_LIBRARY}")
+    set(RMC_MUJOCO_ENABLED ON CACHE INTERNAL "")
   else()
     message(WARNING "libmujoco-dev not found: building without the MuJoCo plant engine (scripts/setup.sh installs it)")
-    set(RMC_WITH_MUJOCO OFF CACHE BOOL "" FORCE)
   endif()
 endif()
-if(RMC_WITH_MUJOCO)
+if(RMC_MUJOCO_ENABLED)
   target_sources(rmc_sim PRIVATE src/sim/mujoco/mujoco_plant_engine.cpp)
   target_include_directories(rmc_sim SYSTEM PRIVATE ${RMC_MUJOCO_INCLUDE_DIR})
   target_link_libraries(rmc_sim PRIVATE ${RMC_MUJOCO_LIBRARY} tinyxml2::tinyxml2)

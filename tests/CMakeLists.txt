@@ -226,9 +226,11 @@ endforeach()
 
 # The MuJoCo plant engine (docs/sim.md "Plant engines"): its model against rmc's, the closed-loop claims on both
 # engines, and its step without allocation (its own binary: it replaces malloc).
-if(RMC_WITH_MUJOCO)
-  rmc_add_gtest(rmc_test_mujoco sim/mujoco/mujoco_model_test.cpp sim/mujoco/mujoco_closed_loop_test.cpp)
-  target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim)
+if(RMC_MUJOCO_ENABLED)
+  rmc_add_gtest(rmc_test_mujoco sim/mujoco/mujoco_model_test.cpp sim/mujoco/mujoco_closed_loop_test.cpp
+                sim/mujoco/mujoco_sim_driver_test.cpp)
+  target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim rmc_bridge_core)
+  add_dependencies(rmc_test_mujoco rmc_driver_sim)
   rmc_add_gtest(rmc_test_mujoco_allocation sim/mujoco/mujoco_no_allocation_test.cpp)
   target_link_libraries(rmc_test_mujoco_allocation PRIVATE rmc::control rmc::sim rmc_test_support)
   # `rmc launch --lockstep` honours plant.engine through the sim driver: its CSV equals `rmc sim`'s (DDS domain 60).
