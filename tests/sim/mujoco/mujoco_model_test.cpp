@@ -256,3 +256,25 @@ TEST(MujocoPlant, CopiesAreIndependentAndStepAlike) {
 }
 
 }  // namespace
+
+namespace {
+
+// rmc accepts any positive semi-definite payload inertia; MuJoCo also wants the triangle inequality. The
+// error says that the body is the payload.
+TEST(MujocoScenario, PayloadInertiaMujocoRejectsIsAScenarioError) {
+  const std::string plant =
+      "  engine: mujoco\n  payload:\n    link: link2\n    mass: 0.1\n    inertia: [1e-3, 0, 0]";
+  try {
+    rmc::sim::loadScenarioString(scenarioText("planar2", plant), "");
+    FAIL() << "expected an error";
+  } catch (const rmc::sim::ScenarioError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind("plant.engine: mujoco: ", 0), 0u) << message;
+    EXPECT_NE(message.find("rmc_payload is the body of the payload"), std::string::npos) << message;
+  }
+  // The same payload on engine rmc is fine.
+  EXPECT_NO_THROW(rmc::sim::loadScenarioString(
+      scenarioText("planar2", "  payload:\n    link: link2\n    mass: 0.1\n    inertia: [1e-3, 0, 0]"), ""));
+}
+
+}  // namespace

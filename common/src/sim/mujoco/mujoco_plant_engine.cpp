@@ -226,8 +226,12 @@ mjModel* compile(const std::string& urdf_text, const std::string& path) {
   mjModel* m = mj_loadXML(kVirtualFileName, vfs.get(), error, sizeof(error));
   mj_deleteVFS(vfs.get());
   if (!m) {
+    std::string message = error;
+    if (message.find(std::string("Object name = ") + kPayloadLink) != std::string::npos) {
+      message += " (" + std::string(kPayloadLink) + " is the body of the payload)";
+    }
     throw std::invalid_argument("plant engine mujoco: MuJoCo " + std::string(mj_versionString()) +
-                                " cannot compile the URDF \"" + path + "\": " + error);
+                                " cannot compile the URDF \"" + path + "\": " + message);
   }
   return m;
 }
