@@ -5,20 +5,20 @@
 //
 // How rmc's plant semantics are mapped (docs/sim.md "Plant engines"):
 // - Model: the URDF text with <visual>/<collision> removed, compiled with fusestatic="false" (every link
-// keeps
-//   its body and name) and inertiafromgeom="false" (inertias only from <inertial>, as rmc). The payload is a
-//   link "rmc_payload" welded to its link at the COM by a fixed joint (its inertia about the COM, link axes).
+//   keeps its body and name) and inertiafromgeom="false" (inertias only from <inertial>, as rmc), every
+//   <inertial> rewritten in its principal axes (MuJoCo's own diagonalisation stops at ~1e-6 rad). The payload
+//   is a link "rmc_payload" welded to its link at the COM by a fixed joint (its inertia about the COM, link
+//   axes).
 // - After compiling: gravity from the model, integrator RK4 with timestep = period / substeps, every
-// constraint
-//   disabled (no contacts: the URDFs have no collision geometry; no joint limits: the safety supervisor, not
-//   the plant, enforces them), and per joint limited = 0, stiffness = damping = frictionloss = armature = 0
-//   (MuJoCo's URDF import reads <dynamics damping/friction>, which rmc's plant ignores).
+//   constraint disabled (no contacts: the URDFs have no collision geometry; no joint limits: the safety
+//   supervisor, not the plant, enforces them), and per joint limited = 0, stiffness = damping = frictionloss
+//   = armature = 0 (MuJoCo's URDF import reads <dynamics damping/friction>, which rmc's plant ignores).
 // - Torque: the clamped torque in qfrc_applied, held over the period (zero-order hold).
 // - Friction and disturbance: added to qfrc_passive by MuJoCo's passive-force callback (mjcb_passive) at
-// every
-//   RK4 stage, with rmc's formula d(t) - (viscous qd + coulomb tanh(qd / coulomb_velocity)) at the stage's
-//   time and velocity. qfrc_applied would hold them constant over a sub-step; MuJoCo's own damping would give
-//   the viscous part exactly but its frictionloss is a constraint-based dry friction, a different model.
+//   every RK4 stage, with rmc's formula d(t) - (viscous qd + coulomb tanh(qd / coulomb_velocity)) at the
+//   stage's time and velocity. qfrc_applied would hold them constant over a sub-step; MuJoCo's own damping
+//   would give the viscous part exactly but its frictionloss is a constraint-based dry friction, another
+//   model.
 // - Stage times: d->time is set to t + s h before sub-step s, so the disturbance step switches at the same
 //   RK4 stage as with engine rmc.
 // - A state MuJoCo rejects (NaN, or above 1e10) makes q and qd NaN, as a diverged rmc plant: MuJoCo would

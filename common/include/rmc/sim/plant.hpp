@@ -42,9 +42,11 @@ struct PlantPayload {
 
 struct PlantOptions {
   Eigen::VectorXd viscous_friction;  // per joint [N m s/rad]; empty = 0
-  Eigen::VectorXd
-      coulomb_friction;  // per joint [N m]; empty = 0. Smoothed: coulomb tanh(qd / coulomb_velocity)
-  double coulomb_velocity = 1e-3;      // [rad/s], keeps the ODE smooth enough for RK4
+  // Per joint [N m]; empty = 0. Smoothed: coulomb tanh(qd / coulomb_velocity).
+  Eigen::VectorXd coulomb_friction;
+  // [rad/s], keeps the ODE smooth enough for RK4 while coulomb / coulomb_velocity / M_ii times the sub-step
+  // stays below ~2.8 (larger: the stick phases are stiff, docs/sim.md "Plant engines").
+  double coulomb_velocity = 1e-3;
   Eigen::VectorXd disturbance_torque;  // per joint [N m], constant from disturbance_start_s on; empty = 0
   double disturbance_start_s = 0.0;
   Eigen::VectorXd effort_limits;  // per joint [N m]; empty = the model's (unknown = no clamp)

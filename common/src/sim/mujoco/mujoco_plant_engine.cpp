@@ -298,9 +298,7 @@ MujocoPlantEngine::MujocoPlantEngine(const rmc::dynamics::Model& model, const Pl
       const int j = mj_name2id(mj_model_, mjOBJ_JOINT, name.c_str());
       if (j < 0) {
         throw std::invalid_argument("plant engine mujoco: joint \"" + name +
-                                    "\" of rmc's model is not in MuJoCo's "
-                                    "model of \"" +
-                                    path + "\"");
+                                    "\" of rmc's model is not in MuJoCo's model of \"" + path + "\"");
       }
       const int expected = model.isPrismatic(i) ? mjJNT_SLIDE : mjJNT_HINGE;
       if (mj_model_->jnt_type[j] != expected) {
