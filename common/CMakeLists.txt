@@ -42,6 +42,29 @@ add_library(rmc::rt ALIAS rmc_rt)
 target_include_directories(rmc_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(Threads REQUIRED)
 target_link_libraries(rmc_rt PRIVATE rmc_warnings Threads::Threads)
+# Plant engine "mujoco" (docs/sim.md "Plant engines"): Debian's libmujoco-dev 2.2. Found by path: the package's
+# CMake config names an include folder that does not exist (/usr/include/libqhull_r), which CMake rejects.
+# RMC_MUJOCO_ENABLED (internal) tells tests/ whether the engine is built.
+option(RMC_WITH_MUJOCO "Build the MuJoCo plant engine when libmujoco-dev is installed" ON)
+set(RMC_MUJOCO_ENABLED OFF CACHE INTERNAL "")
+if(RMC_WITH_MUJOCO)
+  find_path(RMC_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  find_library(RMC_MUJOCO_LIBRARY mujoco)
+  if(RMC_MUJOCO_INCLUDE_DIR AND RMC_MUJOCO_LIBRARY)
+    message(STATUS "MuJoCo plant engine: ${RMC_MUJOCO_LIBRARY}")
+    set(RMC_MUJOCO_ENABLED ON CACHE INTERNAL "")
+  else()
+    message(WARNING "libmujoco-dev not found: building without the MuJoCo plant engine (scripts/setup.sh installs it)")
+  endif()
+endif()
+if(RMC_MUJOCO_ENABLED)
+  target_sources(rmc_sim PRIVATE src/sim/mujoco/mujoco_plant_engine.cpp)
+  target_include_directories(rmc_sim SYSTEM PRIVATE ${RMC_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(rmc_sim PRIVATE ${RMC_MUJOCO_LIBRARY} tinyxml2::tinyxml2)
+  target_compile_definitions(rmc_sim PUBLIC RMC_WITH_MUJOCO=1)
+else()
+  target_compile_definitions(rmc_sim PUBLIC RMC_WITH_MUJOCO=0)
+endif()
 
 # Transport: the interface, the QoS table and the in-process backend (no vendor code).
 add_library(rmc_transport

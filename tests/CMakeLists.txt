@@ -258,3 +258,22 @@ add_subdirectory(ros2)
 add_subdirectory(mcap)
 add_subdirectory(view)
 # ---- ros2 / mcap / view (issue 15) end
+# The MuJoCo plant engine (docs/sim.md "Plant engines"): its model against rmc's, the closed-loop claims on both
+# engines, and its step without allocation (its own binary: it replaces malloc).
+if(RMC_MUJOCO_ENABLED)
+  rmc_add_gtest(rmc_test_mujoco sim/mujoco/mujoco_model_test.cpp sim/mujoco/mujoco_closed_loop_test.cpp
+                sim/mujoco/mujoco_sim_driver_test.cpp)
+  target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim rmc_bridge_core)
+  add_dependencies(rmc_test_mujoco rmc_driver_sim)
+  rmc_add_gtest(rmc_test_mujoco_allocation sim/mujoco/mujoco_no_allocation_test.cpp)
+  target_link_libraries(rmc_test_mujoco_allocation PRIVATE rmc::control rmc::sim rmc_test_support)
+  # `rmc launch --lockstep` honours plant.engine through the sim driver: its CSV equals `rmc sim`'s (DDS domain 60).
+  add_test(NAME dds.lockstep.computed_torque.panda.mujoco
+    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
+            -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_computed_torque.yaml
+            "-DLAUNCH_ARGS=--domain;60;--loopback;--dds;cyclonedds" "-DSETS=plant.engine=mujoco"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/computed_torque.panda.mujoco
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/compare_lockstep.cmake)
+  set_tests_properties(dds.lockstep.computed_torque.panda.mujoco PROPERTIES LABELS "dds;multiprocess" TIMEOUT 300
+                       FIXTURES_REQUIRED dds_shm)
+endif()
