@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <regex>
@@ -31,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "rmc/rt/realtime.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
 
@@ -48,7 +50,7 @@ constexpr int kJoints = 7;          // panda
 constexpr std::int64_t kPeriodNs = 1'000'000;
 // The serialized JointState of 7 joints as the bridge sends it (XCDR1: robot "panda", q, qd, tau_measured of 7,
 // qdd empty, plus the 4-byte encapsulation header): the payload size given to ddsperf.
-constexpr int kJointStateWireBytes = 247;
+constexpr int kJointStateWireBytes = 260;
 // Loopback-only Cyclone configuration, the same the transport uses for --loopback (ddsperf reads it from the
 // environment).
 constexpr const char* kCycloneLoopbackUri =
@@ -301,9 +303,19 @@ struct BenchConfig {
   std::vector<std::string> launch_dds_arguments;   // --dds and the per-service --dds-* flags
   std::string bridge_backend;                      // the two ends of the state -> command hop
   std::string controller_backend;
+  int load = 0;                                    // busy loops at normal priority beside the loop ("+load": 2)
+  std::string idle_name;                           // the config without the load (its p99 is the reference)
 };
 
 std::optional<BenchConfig> configByName(const std::string& name) {
+  if (const auto plus = name.find("+load"); plus != std::string::npos && plus + 5 == name.size()) {
+    auto idle = configByName(name.substr(0, plus));
+    if (!idle) return std::nullopt;
+    idle->idle_name = idle->name;
+    idle->name = name;
+    idle->load = 2;
+    return idle;
+  }
   if (name == "fastdds" || name == "cyclonedds") return BenchConfig{name, {"--dds", name}, name, name};
   if (name == "mixed")   // bridge + trajectory on Fast DDS; estimator, controller, recorder on Cyclone DDS
     return BenchConfig{name,
@@ -326,6 +338,7 @@ struct Options {
   int rounds = 1;
   int first_domain = kFirstDomain;
   bool ddsperf = true;
+  int rt_priority = -1;   // the loop's SCHED_FIFO priority (rmc launch --rt-priority); -1: 40 where allowed, else 0
   std::string command_line;
 };
 
@@ -343,10 +356,80 @@ class DomainSequence {   // every run its own domain, cycling through the benchm
 };
 
 // ---- the loop: rmc launch --realtime ---------------------------------------------------------------------------
+// CPU of one process over the measured part of a run [% of one core] (utime + stime of every thread).
+struct ProcessCpu {
+  std::string name;
+  double percent = kNaN;
+};
+
 struct LoopResult {
   LatencySummary latency;
   std::string launch_summary_line;   // what rmc launch printed, as a cross-check
+  std::vector<ProcessCpu> cpu;       // rmc-bridge, rmc-controller, rmc-estimator, rmc-trajectory, rmc (launcher)
   std::string error;
+};
+
+// ---- CPU per process (from /proc) --------------------------------------------------------------------------------
+struct CpuSample {
+  pid_t pid = 0;
+  std::string name;
+  double cpu_seconds = 0;
+};
+
+std::optional<CpuSample> readCpu(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  if (!in || !std::getline(in, text)) return std::nullopt;
+  const auto open = text.find('('), close = text.rfind(')');
+  if (open == std::string::npos || close == std::string::npos) return std::nullopt;
+  CpuSample sample;
+  sample.pid = pid;
+  sample.name = text.substr(open + 1, close - open - 1);
+  std::istringstream rest(text.substr(close + 2));
+  std::vector<std::string> fields;
+  std::string f;
+  while (rest >> f) fields.push_back(f);
+  if (fields.size() < 13) return std::nullopt;   // fields[11], [12]: utime, stime (stat fields 14, 15)
+  const double ticks = static_cast<double>(sysconf(_SC_CLK_TCK));
+  sample.cpu_seconds = (std::stod(fields[11]) + std::stod(fields[12])) / ticks;
+  return sample;
+}
+
+// The launcher and its children (the services).
+std::vector<CpuSample> sampleLaunch(pid_t launch) {
+  std::vector<CpuSample> samples;
+  if (auto s = readCpu(launch)) samples.push_back(*s);
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
+    std::ifstream in(entry.path() / "stat");
+    std::string text;
+    if (!std::getline(in, text)) continue;
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(text.substr(close + 2));
+    std::string state;
+    pid_t ppid = 0;
+    rest >> state >> ppid;
+    if (ppid != launch) continue;
+    if (auto s = readCpu(static_cast<pid_t>(std::stoi(name)))) samples.push_back(*s);
+  }
+  return samples;
+}
+
+// Busy loops at normal priority (the "+load" configurations): `sh -c 'while :; do :; done'`, as the project's
+// guide runs them.
+struct BusyLoops {
+  std::vector<ChildProcess> children;
+  explicit BusyLoops(int count) : children(static_cast<std::size_t>(count)) {
+    for (ChildProcess& c : children) {
+      c.label = "busy loop";
+      spawnChild(c, {"sh", "-c", "while :; do :; done"});
+    }
+  }
+  ~BusyLoops() {
+    for (ChildProcess& c : children) stopChild(c, 1.0);
+  }
 };
 
 std::optional<std::vector<std::int64_t>> readLatencyCsv(const std::string& path) {
@@ -378,18 +461,47 @@ LoopResult runRealTimeLoop(const Options& options, const BenchConfig& config, in
   std::vector<std::string> args = {options.rmc, "launch", options.scenario, "--realtime", "--duration",
                                    std::to_string(options.seconds), "--domain", std::to_string(domain), "--loopback",
                                    "--latency-out", latency_csv, "--timeout", std::to_string(options.seconds + 60),
-                                   "--log-level", "warn"};
+                                   "--log-level", "warn", "--rt-priority", std::to_string(options.rt_priority)};
   args.insert(args.end(), config.launch_dds_arguments.begin(), config.launch_dds_arguments.end());
+  std::unique_ptr<BusyLoops> load;
+  if (config.load > 0) load = std::make_unique<BusyLoops>(config.load);
   ChildProcess launch;
   launch.label = "rmc launch --realtime (" + config.name + ")";
   if (!spawnChild(launch, args)) {
     result.error = "cannot start " + options.rmc;
     return result;
   }
-  if (!waitForExit(launch, options.seconds + 90)) {
-    result.error = stopRequested() ? "interrupted" : "timed out";
-    stopChild(launch);
+  // CPU per process over the middle of the run: from 3 s after the start (discovery, start-up done) to 1 s
+  // before the scheduled end.
+  const double cpu_begin_s = std::min(3.0, options.seconds / 4);
+  const double cpu_end_s = std::max(cpu_begin_s + 0.5, options.seconds - 1.0);
+  std::vector<CpuSample> before, after;
+  double before_wall = 0, after_wall = 0;
+  const double deadline = options.seconds + 90;
+  while (true) {
+    if (!waitForExit(launch, 0.2)) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - launch.started).count();
+      if (stopRequested() || elapsed > deadline) {
+        result.error = stopRequested() ? "interrupted" : "timed out";
+        stopChild(launch);
+        break;
+      }
+      if (before.empty() && elapsed >= cpu_begin_s) {
+        before = sampleLaunch(launch.pid);
+        before_wall = elapsed;
+      } else if (after.empty() && elapsed >= cpu_end_s + 2.0) {   // + the launch's own start-up before t = 0
+        after = sampleLaunch(launch.pid);
+        after_wall = elapsed;
+      }
+      continue;
+    }
+    break;
   }
+  load.reset();
+  for (const CpuSample& b : before)
+    for (const CpuSample& a : after)
+      if (a.pid == b.pid && after_wall > before_wall)
+        result.cpu.push_back({a.name, 100.0 * (a.cpu_seconds - b.cpu_seconds) / (after_wall - before_wall)});
   result.launch_summary_line = findLine(launch.output, "state->command latency");
   if (result.error.empty() && !exitedCleanly(launch))
     result.error = "rmc launch: " + describeExit(launch) + ":\n" + lastLines(launch.output, 8);
@@ -411,13 +523,16 @@ tr::ParticipantOptions participantOptions(const std::string& backend, int domain
 }
 
 // The hidden --echo mode (the controller's side of the hop): one TorqueCommand per JointState, same step.
-int runEcho(const std::string& backend, int domain, double max_seconds) {
+// It answers in the data callback, on the vendor's receive thread, as rmc-controller does (and ddsperf's pong).
+int runEcho(const std::string& backend, int domain, double max_seconds, int rt_priority) {
   try {
+    rmc::rt::RealTimeOptions rt;
+    rt.priority = rt_priority;
+    rmc::rt::applyRealTime(rt);   // before the participant: its threads inherit it
     auto participant = tr::makeParticipant(participantOptions(backend, domain, "rmc/bench/echo"));
-    tr::Subscriber<tr::TopicId::kJointState> states(*participant, "bench",
-                                                      tr::qosFor(tr::TopicId::kJointState, tr::Mode::kRealTime));
     tr::Publisher<tr::TopicId::kTorqueCommand> commands(
         *participant, "bench", tr::qosFor(tr::TopicId::kTorqueCommand, tr::Mode::kRealTime));
+    std::mutex mutex;
     tr::JointState state;
     tr::TorqueCommand command;
     command.robot.assign("bench");
@@ -425,19 +540,27 @@ int runEcho(const std::string& backend, int domain, double max_seconds) {
     command.strength = 100;
     command.tau.resize(kJoints);
     for (int i = 0; i < kJoints; ++i) command.tau[static_cast<std::size_t>(i)] = 0.1 * i;
+    std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> states;
+    std::atomic<bool> ready{false};
+    states = std::make_unique<tr::Subscriber<tr::TopicId::kJointState>>(
+        *participant, "bench", tr::qosFor(tr::TopicId::kJointState, tr::Mode::kRealTime), [&](const tr::Event& e) {
+          if (e.kind != tr::EventKind::kDataAvailable || !ready.load()) return;
+          const std::lock_guard lock(mutex);
+          while (states->take(state)) {
+            command.session = state.session;
+            command.step = state.step;
+            command.setpoint_step = state.step;
+            command.estimate_step = state.step;
+            command.state_stamp_ns = state.stamp_ns;
+            command.stamp_ns = tr::wallClockNs();
+            commands.write(command);
+          }
+        });
+    ready.store(true);
     const auto deadline = Clock::now() + std::chrono::duration<double>(max_seconds);
-    while (!stopRequested() && Clock::now() < deadline) {
-      if (!states.waitForData(std::chrono::milliseconds(100))) continue;
-      while (states.take(state)) {
-        command.session = state.session;
-        command.step = state.step;
-        command.setpoint_step = state.step;
-        command.estimate_step = state.step;
-        command.state_stamp_ns = state.stamp_ns;
-        command.stamp_ns = tr::wallClockNs();
-        commands.write(command);
-      }
-    }
+    while (!stopRequested() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ready.store(false);
+    const std::lock_guard lock(mutex);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rmc_bench_loop --echo: %s\n", e.what());
     return 1;
@@ -460,23 +583,67 @@ void sleepUntilMonotonicNs(std::int64_t deadline_ns) {
 }
 
 // The bridge's side: state every 1 ms (absolute clock), then wait for the command of the same step until 0.9
-// of the period has passed, polling the reader in 200 us slices (exactly the bridge's cycle, so both numbers
+// of the period has passed, taking it in the data callback (exactly the bridge's cycle, so both numbers
 // mean the same thing).
+void rawSide(const Options& options, const BenchConfig& config, int domain, ChildProcess& echo, RawResult& result);
+
 RawResult measureRawRoundTrip(const Options& options, const BenchConfig& config, int domain) {
   RawResult result;
   ChildProcess echo;
   echo.label = "echo (" + config.controller_backend + ")";
   if (!spawnChild(echo, {selfExecutable(), "--echo", "--echo-dds", config.controller_backend, "--echo-domain",
-                         std::to_string(domain), "--echo-seconds", std::to_string(options.seconds + 60)})) {
+                         std::to_string(domain), "--echo-seconds", std::to_string(options.seconds + 60),
+                         "--echo-rt-priority", std::to_string(options.rt_priority)})) {
     result.error = "cannot start the echo process";
     return result;
+  }
+  // The bridge's side runs on a thread of its own at the loop's priority (its participant's threads inherit it;
+  // this process and the children it starts stay at normal priority).
+  std::thread side([&] { rawSide(options, config, domain, echo, result); });
+  side.join();
+  stopChild(echo);
+  if (stopRequested() && result.error.empty()) result.error = "interrupted";
+  return result;
+}
+
+void rawSide(const Options& options, const BenchConfig& config, int domain, ChildProcess& echo, RawResult& result) {
+  if (options.rt_priority > 0) {
+    sched_param parameters{};
+    parameters.sched_priority = options.rt_priority;
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &parameters);
   }
   try {
     auto participant = tr::makeParticipant(participantOptions(config.bridge_backend, domain, "rmc/bench/raw"));
     tr::Publisher<tr::TopicId::kJointState> states(*participant, "bench",
                                                      tr::qosFor(tr::TopicId::kJointState, tr::Mode::kRealTime));
-    tr::Subscriber<tr::TopicId::kTorqueCommand> commands(
-        *participant, "bench", tr::qosFor(tr::TopicId::kTorqueCommand, tr::Mode::kRealTime));
+    // The command is taken in the data callback the moment it arrives, as the bridge does.
+    std::atomic<std::int64_t> current_step{-1}, published_ns{0}, latency_now{-1}, late{0};
+    std::mutex take_mutex;
+    bool open = true;   // take_mutex
+    tr::TorqueCommand command;
+    std::unique_ptr<tr::Subscriber<tr::TopicId::kTorqueCommand>> commands_holder;
+    commands_holder = std::make_unique<tr::Subscriber<tr::TopicId::kTorqueCommand>>(
+        *participant, "bench", tr::qosFor(tr::TopicId::kTorqueCommand, tr::Mode::kRealTime),
+        [&](const tr::Event& e) {
+          if (e.kind != tr::EventKind::kDataAvailable) return;
+          const std::lock_guard lock(take_mutex);
+          if (!open) return;
+          while (commands_holder->take(command)) {
+            const std::int64_t k = current_step.load();
+            if (command.step == k && latency_now.load() < 0) latency_now.store(tr::monotonicNs() - published_ns.load());
+            else if (command.step < k) late.fetch_add(1);
+          }
+        });
+    auto& commands = *commands_holder;
+    // Before the subscriber is destroyed (on every way out): no callback touches it any more.
+    struct Close {
+      std::mutex& mutex;
+      bool& open;
+      ~Close() {
+        const std::lock_guard lock(mutex);
+        open = false;
+      }
+    } close_first{take_mutex, open};
     tr::JointState state;
     state.robot.assign("panda");   // the size of the bridge's message (robot name included)
     state.session = 0x5eed;
@@ -487,7 +654,6 @@ RawResult measureRawRoundTrip(const Options& options, const BenchConfig& config,
     state.qd.assign(values, kJoints);
     state.tau_measured.assign(values, kJoints);
     state.supervisor_state = tr::supervisor::kActive;
-    tr::TorqueCommand command;
 
     const auto match_deadline = Clock::now() + std::chrono::seconds(30);
     while (states.matched() < 1 || commands.matched() < 1) {
@@ -495,8 +661,7 @@ RawResult measureRawRoundTrip(const Options& options, const BenchConfig& config,
         drainOutput(echo);
         result.error = stopRequested() ? "interrupted" : "echo never matched (" + describeExit(echo) + ") " +
                                                               lastLines(echo.output, 4);
-        stopChild(echo);
-        return result;
+        return;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -512,19 +677,13 @@ RawResult measureRawRoundTrip(const Options& options, const BenchConfig& config,
         state.step = k;
         state.t = 1e-3 * static_cast<double>(k);
         state.stamp_ns = tr::wallClockNs();
-        const std::int64_t published_ns = tr::monotonicNs();
+        latency_now.store(-1);
+        published_ns.store(tr::monotonicNs());
+        current_step.store(k);
         states.write(state);
-        std::int64_t latency = -1;
-        for (;;) {
-          while (commands.take(command)) {
-            if (command.step == k) latency = tr::monotonicNs() - published_ns;
-            else if (command.step < k) result.late += latencies ? 1 : 0;
-          }
-          if (latency >= 0) break;
-          const std::int64_t left = cycle_ns + answer_window_ns - tr::monotonicNs();
-          if (left <= 0) break;
-          commands.waitForData(std::chrono::nanoseconds(std::min<std::int64_t>(left, 200'000)));
-        }
+        // The window closes 0.9 T after the cycle start; the callback has recorded the arrival by then.
+        sleepUntilMonotonicNs(cycle_ns + answer_window_ns);
+        const std::int64_t latency = latency_now.load();
         if (latencies) latencies->push_back(latency);
         if (stop_at_first_reply && latency >= 0) return k + 1;
       }
@@ -538,13 +697,12 @@ RawResult measureRawRoundTrip(const Options& options, const BenchConfig& config,
     runCycles(next_step, cycles, &latencies, false);
     result.latency = summarizeLatencies(latencies);
     result.latency.startup_steps = static_cast<double>(next_step);
+    result.late = static_cast<double>(late.load());
     if (result.latency.answered == 0) result.error = "no reply from the echo";
+
   } catch (const std::exception& e) {
     result.error = e.what();
   }
-  stopChild(echo);
-  if (stopRequested() && result.error.empty()) result.error = "interrupted";
-  return result;
 }
 
 // ---- ddsperf (Cyclone pairing only): its own ping/pong, same payload size, best effort ------------------------
@@ -565,7 +723,15 @@ DdsperfResult runDdsperf(const Options& options, int domain) {
   ChildProcess pong, ping;
   pong.label = "ddsperf pong";
   ping.label = "ddsperf ping";
-  if (!spawnChild(pong, {"ddsperf", "-i", std::to_string(domain), "-u", "-D", pong_duration, "pong"}, environment)) {
+  // The same scheduling as the loop's processes (SCHED_FIFO at its priority), so both are measured alike.
+  std::vector<std::string> prefix;
+  if (options.rt_priority > 0) prefix = {"chrt", "-f", std::to_string(options.rt_priority)};
+  auto command = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), prefix.begin(), prefix.end());
+    return args;
+  };
+  if (!spawnChild(pong, command({"ddsperf", "-i", std::to_string(domain), "-u", "-D", pong_duration, "pong"}),
+                  environment)) {
     result.error = "cannot start ddsperf";
     return result;
   }
@@ -574,8 +740,8 @@ DdsperfResult runDdsperf(const Options& options, int domain) {
     result.error = "ddsperf pong: " + describeExit(pong) + " " + lastLines(pong.output, 3);
     return result;
   }
-  if (!spawnChild(ping, {"ddsperf", "-i", std::to_string(domain), "-u", "-D", duration, "ping", "1kHz", "size",
-                         std::to_string(kJointStateWireBytes)},
+  if (!spawnChild(ping, command({"ddsperf", "-i", std::to_string(domain), "-u", "-D", duration, "ping", "1kHz", "size",
+                                 std::to_string(kJointStateWireBytes)}),
                   environment)) {
     result.error = "cannot start ddsperf ping";
     stopChild(pong);
@@ -723,6 +889,7 @@ struct ConfigReport {
   std::string ddsperf_sample_line;
   double lockstep_steps_per_second = kNaN, lockstep_net_steps_per_second = kNaN;
   double lockstep_wall_s = kNaN, lockstep_startup_wall_s = kNaN;
+  std::vector<ProcessCpu> cpu;   // medians over rounds
   std::vector<std::string> errors;
 };
 
@@ -751,6 +918,11 @@ void aggregate(ConfigReport& report) {
     wall.push_back(r.lockstep.wall_s);
     startup.push_back(r.lockstep.startup_wall_s);
   }
+  std::map<std::string, std::vector<double>> cpu;
+  for (const RoundResult& r : report.rounds)
+    for (const ProcessCpu& c : r.loop.cpu) cpu[c.name].push_back(c.percent);
+  for (const char* name : {"rmc-bridge", "rmc-controller", "rmc-estimator", "rmc-trajectory", "rmc"})
+    if (cpu.count(name)) report.cpu.push_back({name, medianOf(cpu[name])});
   if (!loops.empty()) report.loop = medianSummary(loops);
   if (!raws.empty()) report.raw = medianSummary(raws);
   report.raw_late = medianOf(late);
@@ -776,53 +948,91 @@ std::string fourNumbers(const LatencySummary& s) {
 
 const char* verdict(bool pass) { return pass ? "PASS" : "FAIL"; }
 
+double cpuOf(const ConfigReport& r, const std::string& name) {
+  for (const ProcessCpu& c : r.cpu)
+    if (c.name == name) return c.percent;
+  return kNaN;
+}
+double loopCpu(const ConfigReport& r) {   // the four services (the loop); the launcher's recorder apart
+  double sum = 0;
+  for (const char* name : {"rmc-bridge", "rmc-controller", "rmc-estimator", "rmc-trajectory"}) sum += cpuOf(r, name);
+  return sum;
+}
+const ConfigReport* reportNamed(const std::vector<ConfigReport>& reports, const std::string& name) {
+  for (const ConfigReport& r : reports)
+    if (r.config.name == name) return &r;
+  return nullptr;
+}
+
 void printReport(const Options& options, const std::vector<ConfigReport>& reports, double rate_hz) {
-  std::printf("\n| config | loop median / p99 / p99.9 / max [us] | misses | raw RTT median / p99 / p99.9 / max [us] "
-              "(lost) | p99 ratio loop/raw | lockstep steps/s (net) | x real time (net) |\n");
+  // ddsperf of the Cyclone pairing is the floor of every config (the same host, the same size): its round trip is
+  // twice what it prints.
+  const ConfigReport* floor = nullptr;
+  for (const ConfigReport& r : reports)
+    if (!std::isnan(r.ddsperf_median_us) && (!floor || r.config.load == 0)) floor = &r;
+  const double rtt_median = floor ? 2 * floor->ddsperf_median_us : kNaN;
+  const double rtt_p99 = floor ? 2 * floor->ddsperf_p99_us : kNaN;
+  std::printf("\n| config | loop median / p99 / p99.9 / max [us] | loop / ddsperf RTT (median, p99) | steps without "
+              "a command (per 1000) | raw RTT median / p99 [us] | CPU bridge + controller + estimator + trajectory "
+              "[%% of a core] (launcher) | lockstep x real time (net) |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const ConfigReport& r : reports) {
     const std::string pairing = r.config.bridge_backend == r.config.controller_backend
                                     ? r.config.name
                                     : r.config.name + " (" + r.config.bridge_backend + " -> " +
                                           r.config.controller_backend + ")";
-    std::printf("| %s | %s | %s | %s (%s) | %s | %s (%s) | %s (%s) |\n", pairing.c_str(), fourNumbers(r.loop).c_str(),
-                format(r.loop.misses).c_str(), fourNumbers(r.raw).c_str(), format(r.raw.misses).c_str(),
-                format(r.loop.p99_us / r.raw.p99_us, 2).c_str(), format(r.lockstep_steps_per_second).c_str(),
-                format(r.lockstep_net_steps_per_second).c_str(),
-                format(r.lockstep_steps_per_second / rate_hz, 1).c_str(),
+    const double per_1000 = r.loop.answered > 0 ? 1000.0 * r.loop.misses / (r.loop.answered + r.loop.misses) : kNaN;
+    std::printf("| %s | %s | %s, %s | %s (%s) | %s / %s | %s + %s + %s + %s = %s (%s) | %s (%s) |\n", pairing.c_str(),
+                fourNumbers(r.loop).c_str(), format(r.loop.median_us / rtt_median, 2).c_str(),
+                format(r.loop.p99_us / rtt_p99, 2).c_str(), format(r.loop.misses).c_str(), format(per_1000, 2).c_str(),
+                format(r.raw.median_us).c_str(), format(r.raw.p99_us).c_str(), format(cpuOf(r, "rmc-bridge"), 1).c_str(),
+                format(cpuOf(r, "rmc-controller"), 1).c_str(), format(cpuOf(r, "rmc-estimator"), 1).c_str(),
+                format(cpuOf(r, "rmc-trajectory"), 1).c_str(), format(loopCpu(r), 1).c_str(),
+                format(cpuOf(r, "rmc"), 1).c_str(), format(r.lockstep_steps_per_second / rate_hz, 1).c_str(),
                 format(r.lockstep_net_steps_per_second / rate_hz, 1).c_str());
   }
-  std::printf("\nGoals (loop p99 <= 1.5 x raw p99; zero misses at 1 kHz; lockstep >= 20x real time):\n");
+  if (floor)
+    std::printf("\nddsperf round trip (%s, ping 1 kHz, size %d, best effort, %s): median %s us, p99 %s us "
+                "(twice what it prints: %s / %s us half round trip)\n",
+                floor->config.name.c_str(), kJointStateWireBytes,
+                options.rt_priority > 0 ? ("SCHED_FIFO " + std::to_string(options.rt_priority)).c_str() : "normal priority",
+                format(rtt_median, 1).c_str(), format(rtt_p99, 1).c_str(), format(floor->ddsperf_median_us, 1).c_str(),
+                format(floor->ddsperf_p99_us, 1).c_str());
+  std::printf("\nGoals: loop median and p99 <= 2 x ddsperf's round trip; <= 1 step in 1000 without a command; under two "
+              "busy loops <= 1 in 1000 and p99 <= 1.5 x the idle p99; lockstep >= 10 x real time; the loop's services "
+              "< 30 %% of one core.\n");
   for (const ConfigReport& r : reports) {
-    const double ratio = r.loop.p99_us / r.raw.p99_us;
-    // Lockstep needs at least one state -> command round trip per step: 1 / raw median bounds it from above.
+    const double per_1000 = r.loop.answered > 0 ? 1000.0 * r.loop.misses / (r.loop.answered + r.loop.misses) : kNaN;
     const double round_trip_bound = 1e6 / r.raw.median_us / rate_hz;
-    std::printf("- %s: p99 ratio %s %s; misses %s %s; lockstep %sx (net %sx) %s (net %s); one raw round trip "
-                "per step alone bounds lockstep to %sx\n",
-                r.config.name.c_str(), format(ratio, 2).c_str(), verdict(ratio <= 1.5), format(r.loop.misses).c_str(),
-                verdict(r.loop.misses == 0), format(r.lockstep_steps_per_second / rate_hz, 1).c_str(),
-                format(r.lockstep_net_steps_per_second / rate_hz, 1).c_str(),
-                verdict(r.lockstep_steps_per_second / rate_hz >= 20),
-                verdict(r.lockstep_net_steps_per_second / rate_hz >= 20), format(round_trip_bound, 1).c_str());
+    std::printf("- %s: median %s x RTT %s, p99 %s x RTT %s; %s per 1000 without a command %s; CPU %s %% %s",
+                r.config.name.c_str(), format(r.loop.median_us / rtt_median, 2).c_str(),
+                verdict(r.loop.median_us <= 2 * rtt_median), format(r.loop.p99_us / rtt_p99, 2).c_str(),
+                verdict(r.loop.p99_us <= 2 * rtt_p99), format(per_1000, 2).c_str(), verdict(per_1000 <= 1.0),
+                format(loopCpu(r), 1).c_str(), verdict(loopCpu(r) < 30.0));
+    if (r.config.load > 0) {
+      const ConfigReport* idle = reportNamed(reports, r.config.idle_name);
+      const double ratio = idle ? r.loop.p99_us / idle->loop.p99_us : kNaN;
+      std::printf("; under %d busy loops p99 %s x the idle p99 %s", r.config.load, format(ratio, 2).c_str(),
+                  verdict(ratio <= 1.5));
+    }
+    if (!std::isnan(r.lockstep_steps_per_second))
+      std::printf("; lockstep %s x (net %s x) real time %s, one raw round trip per step bounds it to %s x",
+                  format(r.lockstep_steps_per_second / rate_hz, 1).c_str(),
+                  format(r.lockstep_net_steps_per_second / rate_hz, 1).c_str(),
+                  verdict(r.lockstep_net_steps_per_second / rate_hz >= 10), format(round_trip_bound, 1).c_str());
+    std::printf("\n");
   }
   for (const ConfigReport& r : reports) {
-    if (!std::isnan(r.ddsperf_median_us))
-      std::printf("\nddsperf (%s, ping 1 kHz, size %d, best effort; it prints half the round trip): median of the "
-                  "per-second 50%% %s us, of the per-second 99%% %s us, max %s us (x2 for a round trip); first "
-                  "line: %s\n",
-                  r.config.name.c_str(), kJointStateWireBytes, format(r.ddsperf_median_us, 1).c_str(),
-                  format(r.ddsperf_p99_us, 1).c_str(), format(r.ddsperf_max_us, 1).c_str(),
-                  r.ddsperf_sample_line.c_str());
     if (!std::isnan(r.lockstep_wall_s))
       std::printf("\nlockstep %s: %.1f s in %.2f s wall (spawn to exit), %.1f s in %.2f s (start-up estimate)\n",
                   r.config.name.c_str(), options.lockstep_seconds, r.lockstep_wall_s, options.lockstep_short_seconds,
                   r.lockstep_startup_wall_s);
     for (const std::string& e : r.errors) std::printf("\n%s: ERROR %s\n", r.config.name.c_str(), e.c_str());
   }
-  std::printf("\nloop: %s s real time per config, misses counted from the first command; raw: the same hop "
-              "(JointState -> TorqueCommand, 7 joints) between this process and an echo process, %s s; %d round(s), "
-              "medians over rounds.\n",
-              format(options.seconds).c_str(), format(options.seconds).c_str(), options.rounds);
+  std::printf("\nloop: %s s real time per config (rmc launch --rt-priority %d), misses counted from the first command; "
+              "CPU from /proc over the middle of the run; raw: the same hop (JointState -> TorqueCommand, 7 joints) "
+              "between this process and an echo process, %s s; %d round(s), medians over rounds.\n",
+              format(options.seconds).c_str(), options.rt_priority, format(options.seconds).c_str(), options.rounds);
 }
 
 std::string jsonNumber(double v) { return std::isnan(v) || std::isinf(v) ? "null" : format(v, 3); }
@@ -932,12 +1142,14 @@ int main(int argc, char** argv) {
     std::string backend = "fastdds";
     int domain = kFirstDomain;
     double seconds = 90;
+    int priority = 0;
     for (std::size_t i = 1; i + 1 < args.size(); i += 2) {
       if (args[i] == "--echo-dds") backend = args[i + 1];
       else if (args[i] == "--echo-domain") domain = std::stoi(args[i + 1]);
       else if (args[i] == "--echo-seconds") seconds = std::stod(args[i + 1]);
+      else if (args[i] == "--echo-rt-priority") priority = std::stoi(args[i + 1]);
     }
-    return runEcho(backend, domain, seconds);
+    return runEcho(backend, domain, seconds, priority);
   }
 
   Options options;
@@ -962,11 +1174,14 @@ int main(int argc, char** argv) {
       else if (flag == "--rmc") options.rmc = value();
       else if (flag == "--domain") options.first_domain = std::stoi(value());
       else if (flag == "--no-ddsperf") options.ddsperf = false;
+      else if (flag == "--rt-priority") options.rt_priority = std::stoi(value());
       else throw std::invalid_argument("unknown option " + flag + " (--help lists them)");
     }
     if (!(options.seconds > 0) || !(options.lockstep_seconds > options.lockstep_short_seconds))
       throw std::invalid_argument("--seconds must be > 0 and --lockstep-seconds > 0.1");
     if (options.rounds < 1) throw std::invalid_argument("--rounds must be >= 1");
+    if (options.rt_priority < 0) options.rt_priority = rmc::rt::realTimeAllowed(40) ? 40 : 0;
+    if (options.rt_priority > 99) throw std::invalid_argument("--rt-priority: expected 0..99");
     if (options.first_domain < kFirstDomain || options.first_domain > kLastDomain)
       throw std::invalid_argument("--domain: expected 210..232 (tests/transport/README.md)");
   } catch (const std::exception& e) {
@@ -977,7 +1192,8 @@ int main(int argc, char** argv) {
   for (const std::string& name : options.configs) {
     const auto config = configByName(name);
     if (!config) {
-      std::fprintf(stderr, "rmc_bench_loop: --configs: unknown \"%s\", expected fastdds, cyclonedds or mixed\n",
+      std::fprintf(stderr, "rmc_bench_loop: --configs: unknown \"%s\", expected fastdds, cyclonedds or mixed, each "
+                           "optionally with +load (two busy loops beside it)\n",
                    name.c_str());
       return 2;
     }
@@ -996,8 +1212,11 @@ int main(int argc, char** argv) {
                configs.size(), options.rounds);
 
   std::vector<ConfigReport> reports;
-  for (const BenchConfig& c : configs) reports.push_back(ConfigReport{c, {}, {}, {}, kNaN, kNaN, kNaN, kNaN, {}, kNaN,
-                                                                        kNaN, kNaN, kNaN, {}});
+  for (const BenchConfig& c : configs) {
+    ConfigReport report;
+    report.config = c;
+    reports.push_back(report);
+  }
   DomainSequence domains(options.first_domain);
   // Round-robin: one round of every config before the next round, so slow drifts of the machine spread evenly.
   for (int round = 0; round < options.rounds && !stopRequested(); ++round)

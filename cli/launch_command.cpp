@@ -66,7 +66,7 @@ struct LaunchOptions {
 
 // The network and security flags of addCommonOptions that `rmc launch` forwards to the services as given (each
 // service picks its own enclave, so --enclave is not forwarded).
-const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore"};
+const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore", "--cpu"};
 
 // Real-time scheduling of the loop's services (rmc/rt/realtime.hpp): `--rt-priority N` (0 = off) or, in real time,
 // SCHED_FIFO 40 by default wherever this process is allowed it (root, CAP_SYS_NICE, an rtprio limit). The bridge

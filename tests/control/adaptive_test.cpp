@@ -481,7 +481,9 @@ TEST(AdaptiveSchemes, CraigRejectsPsiOutsideZeroToKv) {
 }
 
 // Nothing non-finite leaves a law or an estimator, whatever the input.
-TEST(AdaptiveSchemes, NonFiniteInputsGiveFiniteTorquesAndEstimates) {
+// A non-finite measurement makes the law's output non-finite (a fault the controller turns into a stop, issue 10),
+// never a made-up zero torque under which the arm would fall; the estimate stays finite (the update is skipped).
+TEST(AdaptiveSchemes, NonFiniteInputsGiveAFaultNotAMadeUpTorqueAndFiniteEstimates) {
   const Model planar2 = loadRobot("planar2");
   for (const std::string id : {"adaptive_computed_torque", "adaptive_slotine_li", "adaptive_passivity"}) {
     SCOPED_TRACE(id);
@@ -495,7 +497,7 @@ TEST(AdaptiveSchemes, NonFiniteInputsGiveFiniteTorquesAndEstimates) {
     for (int k = 0; k < 5; ++k) {
       const rmc::control::ControlInput input{k, 1e-3 * k, 1e-3, bad, good, good, good, good, estimate};
       scheme.law->compute(input, output);
-      EXPECT_TRUE(output.tau.allFinite());
+      EXPECT_FALSE(output.tau.allFinite()) << "a non-finite q must not become a finite (zero) torque";
       const rmc::control::EstimationInput estimation{k, 1e-3 * k, 1e-3, bad, bad, good, good, good, good};
       scheme.estimator->update(estimation, estimate);
       EXPECT_TRUE(estimate.phi_hat.allFinite());

@@ -49,8 +49,7 @@ bool clipTorque(Eigen::Ref<Eigen::VectorXd> tau, const Eigen::VectorXd& tau_max)
   bool clipped = false;
   for (Eigen::Index i = 0; i < tau.size(); ++i) {
     if (!std::isfinite(tau[i])) {
-      tau[i] = 0.0;
-      clipped = true;
+      clipped = true;   // left as it is: a non-finite law output is a fault, never a made-up torque
     } else if (tau[i] > tau_max[i]) {
       tau[i] = tau_max[i];
       clipped = true;

@@ -113,7 +113,9 @@ const std::vector<SchemeDefinition>& schemes();
 const SchemeDefinition* findScheme(const std::string& id);
 
 // tau <- clip(tau, -tau_max, tau_max) element-wise; returns true if any element was clipped. A non-finite
-// element becomes 0 and counts as clipped (nothing non-finite leaves a control law).
+// element is left as it is (and counts as clipped): whoever applies the torque treats it as a fault (the
+// controller commands a stop, the supervisor of `rmc sim` and of the bridge stops the robot). Replacing it with 0
+// would let the arm fall under gravity (issue 10: 3998 of 4000 steps at zero torque, exit 0).
 bool clipTorque(Eigen::Ref<Eigen::VectorXd> tau, const Eigen::VectorXd& tau_max);
 
 // The default of every `tau_max`: the URDF effort limits, with unknown (0) limits replaced by `fallback`.

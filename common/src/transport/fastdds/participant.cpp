@@ -3,7 +3,6 @@
 
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/log/Log.hpp>
-#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -11,6 +10,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
 #include "../backends.hpp"
@@ -27,14 +28,48 @@ using eprosima::fastrtps::types::ReturnCode_t;
 std::string domainText(int domain_id) { return "Fast DDS (domain " + std::to_string(domain_id) + ")"; }
 
 // Fast DDS logs through a StdoutConsumer by default: its warnings would land in a program's output (JSON lines,
-// CSV) on stdout. Every log line goes to stderr: once, before the first participant.
+// CSV) on stdout, and a peer sending oversize samples makes it log one "Deserialization of data failed" per
+// sample. Every vendor log line goes to stderr, rate-limited per category: the first 5, then one per second with
+// the count of those not shown. Installed once, before the first participant.
+class RateLimitedStderrConsumer final : public eprosima::fastdds::dds::LogConsumer {
+ public:
+  void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
+    const std::lock_guard lock(mutex_);
+    const std::string key = std::string(entry.context.category ? entry.context.category : "") + "/" +
+                            std::to_string(static_cast<int>(entry.kind));
+    Counter& c = counters_[key];
+    const auto now = std::chrono::steady_clock::now();
+    ++c.total;
+    if (c.shown >= 5 && now - c.last < std::chrono::seconds(1)) {
+      ++c.suppressed;
+      return;
+    }
+    static const char* const kKinds[] = {"error", "warning", "info"};
+    const int kind = static_cast<int>(entry.kind);
+    std::fprintf(stderr, "[fastdds] [%s] %s: %s", kinds(kind, kKinds), key.substr(0, key.rfind('/')).c_str(),
+                 entry.message.c_str());
+    if (c.suppressed > 0) std::fprintf(stderr, " (%lld more like it not shown)", static_cast<long long>(c.suppressed));
+    std::fputc('\n', stderr);
+    c.suppressed = 0;
+    ++c.shown;
+    c.last = now;
+  }
+
+ private:
+  static const char* kinds(int kind, const char* const* names) { return kind >= 0 && kind <= 2 ? names[kind] : "log"; }
+  struct Counter {
+    long long total = 0, shown = 0, suppressed = 0;
+    std::chrono::steady_clock::time_point last{};
+  };
+  std::mutex mutex_;
+  std::map<std::string, Counter> counters_;
+};
+
 void sendVendorLogToStderr() {
   static const bool done = [] {
     namespace log = eprosima::fastdds::dds;
     log::Log::ClearConsumers();
-    auto consumer = std::make_unique<log::StdoutErrConsumer>();
-    consumer->stderr_threshold(log::Log::Kind::Info);   // Info and everything more severe: all of it
-    log::Log::RegisterConsumer(std::move(consumer));
+    log::Log::RegisterConsumer(std::make_unique<RateLimitedStderrConsumer>());
     return true;
   }();
   (void)done;
