@@ -83,7 +83,10 @@ int servicePriority(int loop_priority, const std::string& service) {
   if (loop_priority <= 0) return 0;
   if (service == "bridge" || service == "controller") return loop_priority;
   if (service == "estimator" || service == "trajectory") return std::max(1, loop_priority - 1);
-  return 0;   // tools beside the loop (the ROS 2 mirror, a discovery server): never above anything else
+  // Tools beside the loop (the ROS 2 mirror): the lowest real-time priority, so they keep up with a 1 kHz
+  // stream beside non-real-time load, and never delay the loop's processes above them.
+  if (service == "ros2") return 1;
+  return 0;
 }
 const char* const kForwardedBoolFlags[] = {"--security"};
 

@@ -10,7 +10,7 @@ foreach(vendor cyclonedds fastdds)
   add_test(NAME mcap.record.${vendor} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/record_test.sh $<TARGET_FILE:rmc>
     ${PROJECT_SOURCE_DIR}/config/scenarios/panda_pd_gravity.yaml ${vendor} ${_mcap_domain} ${_replay_domain}
     ${PROJECT_SOURCE_DIR}/tests/node_tools ${CMAKE_CURRENT_BINARY_DIR}/record_${vendor})
-  set_tests_properties(mcap.record.${vendor} PROPERTIES LABELS "dds;multiprocess;mcap" TIMEOUT 150
+  set_tests_properties(mcap.record.${vendor} PROPERTIES LABELS "dds;multiprocess;mcap;realtime" RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" TIMEOUT 150
     SKIP_RETURN_CODE 77 FIXTURES_REQUIRED dds_shm)
   math(EXPR _mcap_domain "${_mcap_domain} + 2")
 endforeach()

@@ -16,13 +16,14 @@ fi
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; }
 trap cleanup EXIT
+lowrt=(); [ "$(id -u)" = 0 ] && lowrt=(chrt -f 1)   # the recorder beside the real-time loop (see mirror_test.sh)
 fail() { echo "FAILED: $*" >&2; for f in "$work"/*.log; do echo "--- $f" >&2; tail -15 "$f" >&2; done; exit 1; }
 
 "$rmc" launch "$scenario" --realtime --loopback --ros2 --domain "$domain" --dds "$vendor" --duration 10 \
   >"$work/launch.out" 2>"$work/launch.log" &
 pids+=($!)
 sleep 3
-"$rmc" record --out "$work/run.mcap" --duration 3 --loopback --domain "$domain" --dds "$vendor" 2>"$work/record.log" \
+"${lowrt[@]}" "$rmc" record --out "$work/run.mcap" --duration 3 --loopback --domain "$domain" --dds "$vendor" 2>"$work/record.log" \
   || fail "rmc record exited non-zero"
 cat "$work/record.log"
 node "$tools/check_recording.mjs" "$work/run.mcap" panda \

@@ -30,7 +30,9 @@ foreach(mode realtime lockstep)
     add_test(NAME ${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mirror_test.sh $<TARGET_FILE:rmc> $<TARGET_FILE:ros2_probe>
       ${PROJECT_SOURCE_DIR}/config/scenarios/${_scenario} ${_a} ${_b} ${_ros2_domain} ${mode}
       ${CMAKE_CURRENT_BINARY_DIR}/${_name})
-    set_tests_properties(${_name} PROPERTIES LABELS "dds;multiprocess;ros2" TIMEOUT 120 FIXTURES_REQUIRED dds_shm)
+    # A real-time loop: alone on the machine (RUN_SERIAL), the services SCHED_FIFO (rmc launch's default as root)
+    set_tests_properties(${_name} PROPERTIES LABELS "dds;multiprocess;ros2;realtime" TIMEOUT 120 RUN_SERIAL TRUE
+                         FIXTURES_REQUIRED dds_shm ENVIRONMENT "RMC_RT_PRIORITY=40")
     math(EXPR _ros2_domain "${_ros2_domain} + 1")
   endforeach()
 endforeach()

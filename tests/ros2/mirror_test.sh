@@ -13,6 +13,9 @@ mkdir -p "$work"
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; }
 trap cleanup EXIT
+# The observer beside the real-time loop: the lowest real-time priority where allowed (as rmc launch runs the
+# mirror), so non-real-time load on the machine does not make it drop samples.
+lowrt=(); [ "$(id -u)" = 0 ] && lowrt=(chrt -f 1)
 fail() { echo "FAILED: $*" >&2; for f in "$work"/*.log; do echo "--- $f" >&2; tail -20 "$f" >&2; done; exit 1; }
 
 if [ "$mode" = realtime ]; then
@@ -20,7 +23,7 @@ if [ "$mode" = realtime ]; then
     >"$work/launch.out" 2>"$work/launch.log" &
   pids+=($!)
   sleep 3
-  "$probe" listen --dds "$b" --domain "$domain" --seconds 3 --min-rate 700 --joints 7 >"$work/listen.json" 2>"$work/listen.log" \
+  "${lowrt[@]}" "$probe" listen --dds "$b" --domain "$domain" --seconds 3 --min-rate 700 --joints 7 >"$work/listen.json" 2>"$work/listen.log" \
     || fail "listen"
   cat "$work/listen.log" "$work/listen.json"
   "$probe" trajectory --dds "$b" --domain "$domain" --positions 0.3,-0.5,0.2,-2.0,0.1,1.8,0.6 --time 1.0 --expect-reach \
@@ -35,7 +38,7 @@ if [ "$mode" = realtime ]; then
 else
   # The probe listens for the whole run, then compares with the run record written by rmc launch.
   rm -f "$work/run.csv" "$work/run.csv.done"
-  "$probe" listen --dds "$b" --domain "$domain" --seconds 90 --idle 4 --joints 7 --csv "$work/run.csv" \
+  "${lowrt[@]}" "$probe" listen --dds "$b" --domain "$domain" --seconds 90 --idle 4 --joints 7 --csv "$work/run.csv" \
     >"$work/listen.json" 2>"$work/listen.log" &
   listener=$!
   pids+=($listener)

@@ -6,5 +6,5 @@ set_tests_properties(view.frames PROPERTIES LABELS "view")
 add_test(NAME view.chromium COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_test.sh $<TARGET_FILE:rmc>
   ${PROJECT_SOURCE_DIR}/config/scenarios/panda_pick_and_place.yaml 52 18452 ${PROJECT_SOURCE_DIR}/tests/node_tools
   ${CMAKE_CURRENT_BINARY_DIR}/chromium)
-set_tests_properties(view.chromium PROPERTIES LABELS "dds;multiprocess;view" TIMEOUT 120 SKIP_RETURN_CODE 77
+set_tests_properties(view.chromium PROPERTIES LABELS "dds;multiprocess;view;realtime" RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" TIMEOUT 120 SKIP_RETURN_CODE 77
   FIXTURES_REQUIRED dds_shm)
