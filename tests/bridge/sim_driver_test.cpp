@@ -300,3 +300,17 @@ TEST(SimDriver, LockstepLoopReproducesRunScenarioPandaAdaptive) {
 }
 
 }  // namespace
+
+// Issue 10, item 18: the error for a driver that is not found names a way that exists (a path to --driver),
+// not a `--driver-path` flag that no program has.
+TEST(DriverLoader, NotFoundMessageSuggestsAPathToDriver) {
+  try {
+    rmc::bridge::loadDriver("no_such_driver", {kPluginDirectory});
+    FAIL() << "loaded a driver that does not exist";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("librmc_driver_no_such_driver.so not found"), std::string::npos) << what;
+    EXPECT_NE(what.find("--driver /path/to/"), std::string::npos) << what;
+    EXPECT_EQ(what.find("--driver-path"), std::string::npos) << what;
+  }
+}

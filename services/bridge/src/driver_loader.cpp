@@ -162,7 +162,7 @@ LoadedDriver loadDriver(const std::string& name_or_path, const std::vector<std::
   }
   throw std::runtime_error("driver \"" + name_or_path + "\": librmc_driver_" + name_or_path +
                            ".so not found; tried: " + joinedList(candidates) +
-                           " (use --driver-path FILE.so for a plugin elsewhere)");
+                           " (for a plugin elsewhere give its path: --driver /path/to/librmc_driver_NAME.so)");
 }
 
 }  // namespace rmc::bridge

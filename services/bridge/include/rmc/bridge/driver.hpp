@@ -4,7 +4,8 @@
 // which must leave the hardware safe (zero torque, brakes engaged) whatever state it is in.
 //
 // Drivers are plugins: a shared library exporting the two C symbols below, loaded by the bridge with
-// `--driver NAME` (librmc_driver_NAME.so next to the bridge, in build/lib/, or --driver-path FILE.so).
+// `--driver NAME` (librmc_driver_NAME.so in the lib/ folder beside the bridge's bin/, e.g. build/lib/) or
+// `--driver /path/to/plugin.so` (any value with a / or ending in .so is a path).
 // A driver knows this interface and its robot's SDK only: nothing of DDS, controllers or the supervisor.
 // services/README.md ("Writing a driver plugin") walks through adding one.
 #pragma once
