@@ -22,9 +22,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -48,6 +50,14 @@ namespace svc = rmc::services;
 namespace tr = rmc::transport;
 using Clock = std::chrono::steady_clock;
 
+// Hot standby: the bridge binds at most 16 controller ids (services/bridge/src/bridge_core.cpp), the main
+// controller and 15 standbys.
+constexpr int kMaxStandby = 15;
+// Strength of standby s (0-based): 50, 40, 30, 20, 10, then 9 down to 0 (distinct, never negative).
+int standbyStrength(int s) {
+  return s < 5 ? 50 - 10 * s : 14 - s;
+}
+
 struct LaunchOptions {
   svc::CommonOptions common;
   std::map<std::string, std::string> dds_per_service;   // --dds-bridge etc.
@@ -55,7 +65,7 @@ struct LaunchOptions {
   std::string plot;
   std::string latency_out;
   double timeout_s = 0.0;          // 0: duration + 60 s (real time) or 600 s (lockstep)
-  int standby = 0;                 // extra controller instances (hot standby), strengths 50, 40, ...
+  int standby = 0;                 // extra controller instances (hot standby): standbyStrength()
   std::vector<std::string> start_order;   // --start-order: services in this order (tests: any order works)
   double start_delay_s = 0.0;             // --start-delay between two starts
   std::string manifest;                   // --manifest
@@ -125,6 +135,7 @@ struct HostPlan {
   std::vector<std::string> launcher_args;    // common flags of this launch's own participant (without argv[0])
   bool bridge_local = true;                  // the bridge is one of `processes`
   std::string end_condition;                 // for --print and the log
+  std::vector<std::string> controllers;  // the deployment's controller ids (the recorder counts only theirs)
 };
 
 struct Child {
@@ -213,6 +224,55 @@ svc::CommonOptions parseCommonOptions(const std::vector<std::string>& args) {
     throw std::runtime_error("the flags for this launch's participant (" + commandLine(args) + "): " + e.what());
   }
   return options;
+}
+
+// The text a flag was given as (for messages: "nan", "-1", "1e9" as typed), empty when it was not given.
+std::string givenText(const CLI::App& app, const char* flag) {
+  const CLI::Option* option = app.get_option_no_throw(flag);
+  if (!option || option->count() == 0) return {};
+  std::string text;
+  for (const std::string& r : option->results()) text += (text.empty() ? "" : ",") + r;
+  return text.empty() ? std::string("(empty)") : text;
+}
+
+// Flag values `rmc launch` refuses before anything starts (exit 2), every problem at once. A flag's default
+// ("not given") is never an error; a given value must be meaningful.
+std::vector<std::string> launchFlagProblems(const LaunchOptions& o, const CLI::App& app) {
+  std::vector<std::string> problems;
+  auto given = [&](const char* flag) { return !givenText(app, flag).empty(); };
+  if (given("--standby") && (o.standby < 0 || o.standby > kMaxStandby))
+    problems.push_back("--standby: expected 0.." + std::to_string(kMaxStandby) +
+                       " extra controllers (the bridge binds at most 16 controller ids), got " +
+                       givenText(app, "--standby"));
+  if (given("--timeout") && !(std::isfinite(o.timeout_s) && o.timeout_s > 0))
+    problems.push_back("--timeout: expected a finite number of seconds > 0, got " +
+                       givenText(app, "--timeout"));
+  if (given("--duration") && !(std::isfinite(o.common.duration_s) && o.common.duration_s > 0))
+    problems.push_back("--duration: expected a finite number of seconds > 0, got " +
+                       givenText(app, "--duration"));
+  if (given("--start-delay") &&
+      !(std::isfinite(o.start_delay_s) && o.start_delay_s >= 0 && o.start_delay_s <= 60))
+    problems.push_back("--start-delay: expected seconds 0..60, got " + givenText(app, "--start-delay"));
+  if (given("--domain") && (o.common.domain < 0 || o.common.domain > 232))
+    problems.push_back("--domain: expected a DDS domain id 0..232 (0..230 with --security), got " +
+                       givenText(app, "--domain"));
+  std::set<std::string> seen;
+  for (const std::string& service : o.start_order)
+    if (!seen.insert(service).second)
+      problems.push_back("--start-order: expected each service at most once, got " + service + " twice (" +
+                         givenText(app, "--start-order") + ")");
+  if (!o.manifest.empty()) {
+    std::error_code error;
+    const auto status = std::filesystem::status(o.manifest, error);
+    if (!std::filesystem::exists(status))
+      problems.push_back("--manifest: " + o.manifest +
+                         ": no such file (expected a deployment manifest, e.g. "
+                         "deploy/manifests/one_host.yaml)");
+    else if (std::filesystem::is_directory(status))
+      problems.push_back("--manifest: " + o.manifest + " is a directory, expected a manifest file (e.g. " +
+                         (std::filesystem::path(o.manifest) / "one_host.yaml").string() + ")");
+  }
+  return problems;
 }
 
 bool scenarioHasEstimator(const std::string& scenario, const std::vector<std::string>& sets, std::string& error) {
@@ -309,6 +369,8 @@ HostPlan manifestPlan(const Manifest& m, const std::string& host, const std::fil
     plan.processes.push_back(p);
   }
   plan.recorder = m.recorder.present && m.recorder.host == host;
+  for (const ManifestService& s : m.services)
+    if (s.service == "controller") plan.controllers.push_back(s.instance);
   // The status watcher (no recorder here) uses the vendor of a service of this host: never a vendor of its own.
   std::string dds = m.dds;
   for (const ManifestService& s : m.services)
@@ -347,9 +409,56 @@ void printPlan(const HostPlan& plan, const Manifest& m, bool lockstep) {
 
 // ---- running a plan -------------------------------------------------------------------------------------------
 
-struct RunContext {
-  bool lockstep = false;
-  std::string lockstep_note;   // why a lockstep failure is not restarted
+int fail2(const std::string& message) {
+  std::cerr << "rmc launch: error:\n" << message << "\n";
+  return 2;
+}
+
+// Where the run's length came from, for the message of checkRunBounds.
+std::string durationSource(const svc::CommonOptions& options, const svc::ServiceSetup& setup) {
+  std::ostringstream text;
+  if (options.duration_s >= 0)
+    text << "--duration " << options.duration_s << " s";
+  else
+    text << "duration_s " << setup.scenario.duration_s << " s of " << options.scenario;
+  return text.str();
+}
+
+// The run record goes to `<out>.part` while the run lasts and becomes `<out>` at its end (lockstep: only when
+// complete), so a file named --out is always a whole record.
+class RecordFile {
+ public:
+  // Empty `path`: no file. Throws std::runtime_error naming the file when it cannot be written.
+  explicit RecordFile(std::string path) : path_(std::move(path)) {
+    if (path_.empty()) return;
+    const std::filesystem::path parent = std::filesystem::path(path_).parent_path();
+    std::error_code error;
+    if (!parent.empty()) std::filesystem::create_directories(parent, error);
+    part_ = path_ + ".part";
+    out_.open(part_);
+    if (!out_) throw std::runtime_error("--out: cannot write " + part_ + ": " + std::strerror(errno));
+  }
+  ~RecordFile() {
+    if (!part_.empty()) discard();
+  }
+  std::ostream* stream() { return path_.empty() ? nullptr : &out_; }
+  // Throws std::runtime_error when the file could not be written completely.
+  void keep() {
+    out_.close();
+    if (out_.fail()) throw std::runtime_error("--out: error writing " + part_);
+    std::filesystem::rename(part_, path_);
+    part_.clear();
+  }
+  void discard() {
+    out_.close();
+    std::error_code error;
+    std::filesystem::remove(part_, error);
+    part_.clear();
+  }
+
+ private:
+  std::string path_, part_;
+  std::ofstream out_;
 };
 
 int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_options,
@@ -360,22 +469,39 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
   try {
     setup = svc::makeServiceSetup(launcher_options, tr::role::kRecorder);
   } catch (const std::exception& e) {
-    std::cerr << "rmc launch: error:\n" << e.what() << "\n";
     std::filesystem::remove_all(log_dir);
-    return 2;
+    return fail2(e.what());
+  }
+  if (std::string bound = svc::checkRunBounds(setup, durationSource(launcher_options, setup));
+      !bound.empty()) {
+    std::filesystem::remove_all(log_dir);
+    return fail2(bound);
   }
   const bool lockstep = setup.mode == tr::Mode::kLockstep;
   if (!plan.host.empty()) logger->info("host {}: {} processes; the run ends {}", plan.host, plan.processes.size(), plan.end_condition);
 
   // This launch's own participant first: if it cannot be created (network, security), nothing is started.
+  std::unique_ptr<RecordFile> record_file;
   std::unique_ptr<tr::Participant> participant;
   std::unique_ptr<svc::Recorder> recorder;
   std::unique_ptr<svc::StatusBoard> board;
-  int failures = 0;
+  if (plan.recorder) {
+    try {
+      record_file = std::make_unique<RecordFile>(o.out);
+    } catch (const std::exception& e) {
+      std::filesystem::remove_all(log_dir);
+      return fail2(e.what());
+    }
+  }
   if (plan.recorder || !plan.bridge_local) {
     try {
       participant = tr::makeParticipant(setup.participant);
-      if (plan.recorder) recorder = std::make_unique<svc::Recorder>(*participant, setup);
+      if (plan.recorder) {
+        svc::RecorderOptions recorder_options;
+        recorder_options.controllers = plan.controllers;
+        recorder =
+            std::make_unique<svc::Recorder>(*participant, setup, record_file->stream(), recorder_options);
+      }
       if (!plan.bridge_local) board = std::make_unique<svc::StatusBoard>(*participant, setup.robot, setup.qos[tr::TopicId::kStatus]);
     } catch (const std::exception& e) {
       logger->error("{}: {}; nothing was started", plan.recorder ? "recorder" : "status watcher", e.what());
@@ -407,6 +533,17 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
                                            : (lockstep ? 600.0 : static_cast<double>(setup.steps) * setup.period_s + 60.0);
   const auto started = Clock::now();
   bool bridge_done = false, timed_out = false, stopping = false;
+  // Why the launch fails: each failed service with its exit and its log (or the timeout).
+  std::vector<std::string> failed;
+  // Real time: a failed service fails the launch, but the bridge's steps are still recorded until its run
+  // ends (the controlled stop and the robot at rest are in the record). Lockstep: a failure ends the run at
+  // once.
+  const std::string recording_note = lockstep   ? ""
+                                     : recorder ? "; the bridge's steps are recorded until its run ends"
+                                                : "; the launch ends with the bridge's run";
+  auto fail = [&](const Child& c, const std::string& what) {
+    failed.push_back(c.plan.instance + " " + what + " (log: " + c.log + ")");
+  };
   auto reap = [&] {
     for (Child& c : children) {
       if (!c.running) continue;
@@ -418,7 +555,7 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
           logger->info("{} stopped (our SIGTERM came before it had set up its handlers)", c.plan.instance);
         } else if (!ok && !c.plan.ignore_stop_status) {
           logger->error("{} failed: {} (log: {})", c.plan.instance, describeExit(c.status), c.log);
-          ++failures;
+          fail(c, "failed when stopped: " + describeExit(c.status));
         } else {
           logger->info("{} exited", c.plan.instance);
         }
@@ -439,20 +576,25 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
                       c.plan.restart != RestartPolicy::kNever
                           ? std::string(", restart policy ") + restartPolicyName(c.plan.restart) + " applies in real time only"
                           : "");
-        ++failures;
+        fail(c, what);
       } else if (lockstep || !wants_restart) {
         if (ok) {
           logger->info("{} exited", c.plan.instance);
         } else {
-          logger->error("{} {} (log: {}); restart policy {}: the launch fails", c.plan.instance, what, c.log,
-                        restartPolicyName(c.plan.restart));
-          ++failures;
+          logger->error("{} {} (log: {}); restart policy {}: the launch fails{}", c.plan.instance, what,
+                        c.log, restartPolicyName(c.plan.restart),
+                        c.plan.service == "bridge" ? "" : recording_note);
+          fail(c, what);
         }
         if (c.plan.service == "bridge") bridge_done = true;
       } else if (c.restarts >= c.plan.max_restarts) {
-        logger->error("{} {} (log: {}); restart policy {}: max_restarts {} reached ({} restarts done): the launch fails",
-                      c.plan.instance, what, c.log, restartPolicyName(c.plan.restart), c.plan.max_restarts, c.restarts);
-        ++failures;
+        logger->error(
+            "{} {} (log: {}); restart policy {}: max_restarts {} reached ({} restarts done): the launch "
+            "fails{}",
+            c.plan.instance, what, c.log, restartPolicyName(c.plan.restart), c.plan.max_restarts, c.restarts,
+            c.plan.service == "bridge" ? "" : recording_note);
+        fail(c, what + ", max_restarts " + std::to_string(c.plan.max_restarts) + " reached");
+        if (c.plan.service == "bridge") bridge_done = true;
       } else {
         ++c.restarts;
         c.restart_pending = true;
@@ -465,7 +607,7 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
   };
   bool announced = false, remote_bridge_seen = false, remote_bridge_exited = false;
   Clock::time_point end_seen{};
-  while (failures == 0 && !svc::stopRequested()) {
+  while (!svc::stopRequested() && !(lockstep && !failed.empty())) {
     if (recorder && !announced && recorder->inputsMatched()) {
       recorder->announce();
       announced = true;
@@ -473,7 +615,7 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
     if (recorder) recorder->poll();
     reap();
     for (Child& c : children)
-      if (c.restart_pending && Clock::now() >= c.restart_at && failures == 0) start(c);
+      if (c.restart_pending && Clock::now() >= c.restart_at) start(c);
     if (plan.bridge_local) {
       if (bridge_done && (!lockstep || !recorder || recorder->complete())) break;
       if (bridge_done && lockstep) {
@@ -493,7 +635,8 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
           remote_bridge_exited = true;
           if (b->detail.view().rfind("exited with an error", 0) == 0) {
             logger->error("the bridge on another host ({}) failed: {}", b->host.c_str(), b->detail.c_str());
-            ++failures;
+            failed.push_back("the bridge on host " + std::string(b->host.c_str()) + " (" + b->detail.str() +
+                             ")");
           } else {
             logger->info("the bridge on another host ({}) reports EXITED", b->host.c_str());
           }
@@ -514,7 +657,7 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
     if (Clock::now() - started > std::chrono::duration<double>(timeout_s)) {
       logger->error("timeout after {} s", timeout_s);
       timed_out = true;
-      ++failures;
+      failed.push_back("timeout after " + std::to_string(timeout_s) + " s (--timeout)");
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(lockstep ? 2 : 10));
@@ -528,6 +671,7 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
   const auto term_sent = Clock::now();
   while (std::any_of(children.begin(), children.end(), [](const Child& c) { return c.running; })) {
     reap();
+    if (recorder) recorder->poll();
     if (Clock::now() - term_sent > std::chrono::seconds(10)) {
       for (Child& c : children)
         if (c.running) {
@@ -535,36 +679,59 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
           kill(c.pid, SIGKILL);
           waitpid(c.pid, &c.status, 0);
           c.running = false;
-          ++failures;
+          fail(c, "did not stop on SIGTERM (killed)");
         }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   for (const Child& c : children)
     if (c.restart_pending) logger->error("{}: restart pending when the launch ended", c.plan.instance);
-  if (recorder) recorder->poll();
 
-  int code = failures ? 1 : 0;
+  int code = failed.empty() ? 0 : 1;
   if (svc::stopRequested() && !bridge_done) code = 130;
   if (recorder) {
+    recorder->finish();  // the last samples, every pending row, status EXITED
+    const svc::RecordAssembler& record = recorder->assembler();
+    const bool whole = !lockstep || record.complete();
     try {
-      const rmc::sim::RunRecord record = recorder->record();
       if (!o.out.empty()) {
-        const std::filesystem::path parent = std::filesystem::path(o.out).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
-        rmc::sim::writeRunRecordCsvFile(o.out, record);
-        logger->info("run record: {} ({} rows)", o.out, record.size());
+        if (whole) {
+          record_file->keep();
+          logger->info("run record: {} ({} rows)", o.out, record.rows());
+        } else {
+          record_file->discard();
+        }
       }
-      const rmc::sim::RunSummary summary = rmc::sim::summarizeRunRecord(record);
-      std::printf("run: %s, %s, %zu steps%s\n", setup.scenario.scheme->id.c_str(), lockstep ? "lockstep" : "real time",
-                  summary.steps, timed_out ? " (timed out)" : "");
-      std::printf("tracking error [rad]: final %.3g, max %.3g, rms %.3g; saturated steps %zu\n", summary.final_error,
-                  summary.max_error, summary.rms_error, summary.saturated_steps);
-      recorder->finish();
     } catch (const std::exception& e) {
       logger->error("{}", e.what());
       code = code ? code : 1;
     }
+    if (!whole) {
+      logger->error("{}", record.incompleteReason());
+      code = code ? code : 1;
+    }
+    if (record.refused() > 0)
+      logger->warn(
+          "recorder: refused {} samples (invalid, of another writer or session, or beyond the run); the "
+          "first: {}",
+          record.refused(), record.firstRefusal());
+    if (!record.supervisorChanges().empty()) {
+      std::string changes;
+      for (const svc::SupervisorChange& c : record.supervisorChanges())
+        changes += (changes.empty() ? "" : "; ") + std::string(tr::supervisor::name(c.from)) + " -> " +
+                   tr::supervisor::name(c.to) + " at step " + std::to_string(c.row) + " (" +
+                   tr::reason::name(c.reason) + ")";
+      if (record.supervisorChangeCount() > record.supervisorChanges().size())
+        changes += "; ... " +
+                   std::to_string(record.supervisorChangeCount() - record.supervisorChanges().size()) +
+                   " more";
+      logger->info("record: supervisor {}", changes);
+    }
+    const rmc::sim::RunSummary& summary = record.summary();
+    std::printf("run: %s, %s, %zu steps%s\n", setup.scenario.scheme->id.c_str(),
+                lockstep ? "lockstep" : "real time", summary.steps, timed_out ? " (timed out)" : "");
+    std::printf("tracking error [rad]: final %.3g, max %.3g, rms %.3g; saturated steps %zu\n",
+                summary.final_error, summary.max_error, summary.rms_error, summary.saturated_steps);
   }
   int total_restarts = 0;
   for (const Child& c : children) total_restarts += c.restarts;
@@ -596,20 +763,20 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
                 "(after the first) %ld\n",
                 p50, p99, p999, us.empty() ? std::nan("") : us.back(), missing);
   }
+  std::fflush(stdout);
   if (!o.plot.empty() && !o.out.empty() && code == 0) {
     const std::string script = std::string(RMC_SOURCE_DIR) + "/scripts/plot_run.py";
     const std::string command = "python3 '" + script + "' '" + o.out + "' '" + o.plot + "'";
     if (std::system(command.c_str()) != 0) logger->warn("plot failed: {}", command);
     else logger->info("plot: {}", o.plot);
   }
-  if (code == 0) std::filesystem::remove_all(log_dir);
-  else std::fprintf(stderr, "rmc launch: failed; service logs in %s\n", log_dir.c_str());
+  if (code == 0) {
+    std::filesystem::remove_all(log_dir);
+  } else {
+    for (const std::string& f : failed) std::fprintf(stderr, "rmc launch: failed: %s\n", f.c_str());
+    std::fprintf(stderr, "rmc launch: failed; service logs in %s\n", log_dir.c_str());
+  }
   return code;
-}
-
-int fail2(const std::string& message) {
-  std::cerr << "rmc launch: error:\n" << message << "\n";
-  return 2;
 }
 
 // ---- rmc launch --manifest ------------------------------------------------------------------------------------
@@ -722,6 +889,11 @@ int runManifestLaunch(const LaunchOptions& o, CLI::App& app) {
 
 int runLaunch(const LaunchOptions& o, CLI::App& app) {
   svc::installSignalHandlers();
+  if (const std::vector<std::string> problems = launchFlagProblems(o, app); !problems.empty()) {
+    std::string text;
+    for (const std::string& p : problems) text += (text.empty() ? "" : "\n") + p;
+    return fail2(text);
+  }
   if (!o.manifest.empty()) return runManifestLaunch(o, app);
   if (o.common.scenario.empty()) return fail2("SCENARIO: required (or --manifest M.yaml)");
   if (!o.host.empty()) return fail2("--host: only with --manifest");
@@ -769,6 +941,8 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
   } catch (const std::exception& e) {
     return fail2(e.what());
   }
+  if (std::string bound = svc::checkRunBounds(setup, durationSource(recorder_options, setup)); !bound.empty())
+    return fail2(bound);
   const bool lockstep = setup.mode == tr::Mode::kLockstep;
   const bool with_estimator = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
   if (std::string text = checkVendors(setup.participant.backend, securityEnabled(setup.participant),
@@ -817,6 +991,9 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
   HostPlan plan;
   plan.end_condition = "when the bridge exits";
   plan.recorder = true;
+  plan.controllers.push_back("controller");
+  for (int s = 0; s < o.standby; ++s)
+    plan.controllers.push_back("controller-standby-" + std::to_string(s + 1));
   std::vector<std::string> order = o.start_order;
   if (order.empty()) order = {"bridge", "trajectory", "estimator", "controller"};
   for (const char* service : {"bridge", "trajectory", "estimator", "controller"})
@@ -834,7 +1011,8 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
     if (service == "controller") {
       add("controller", {"--strength", "100"});
       for (int s = 0; s < o.standby; ++s)
-        add("controller-standby-" + std::to_string(s + 1), {"--strength", std::to_string(50 - 10 * s)});
+        add("controller-standby-" + std::to_string(s + 1),
+            {"--strength", std::to_string(standbyStrength(s))});
     } else {
       add(service, {});
     }
@@ -870,16 +1048,23 @@ void registerLaunchCommands(CLI::App& app) {
   launch->add_option("--out", options->out, "Write the run record (CSV, the columns of rmc sim)");
   launch->add_option("--plot", options->plot, "Write a plot of the run (PNG; needs --out and python3-matplotlib)");
   launch->add_option("--latency-out", options->latency_out, "Real time: per-step state->command latency (CSV)");
-  launch->add_option("--timeout", options->timeout_s, "Give up after this many seconds (default: duration + 60 s; lockstep 600 s)");
-  launch->add_option("--standby", options->standby, "Extra controller instances as hot standby (strengths 50, 40, ...)");
-  launch->add_option("--start-order", options->start_order,
-                     "Start the services in this order (bridge, trajectory, estimator, controller); any order works")
+  launch->add_option("--timeout", options->timeout_s,
+                     "Give up after this many seconds, > 0 (default: duration + 60 s; lockstep 600 s)");
+  launch->add_option(
+      "--standby", options->standby,
+      "Extra controller instances as hot standby, 0..15 (strengths 50, 40, 30, 20, 10, then 9 down to 0)");
+  launch
+      ->add_option(
+          "--start-order", options->start_order,
+          "Start the services in this order (bridge, trajectory, estimator, controller; each at most once); "
+          "any order works")
       ->delimiter(',')
       ->check(CLI::IsMember({"bridge", "trajectory", "estimator", "controller"}));
-  launch->add_option("--start-delay", options->start_delay_s, "Seconds between two service starts (default 0)");
-  launch->add_option("--manifest", options->manifest,
-                     "Deployment manifest (deploy/README.md): start the services of one host and supervise them")
-      ->check(CLI::ExistingFile);
+  launch->add_option("--start-delay", options->start_delay_s,
+                     "Seconds between two service starts, 0..60 (default 0)");
+  launch->add_option(
+      "--manifest", options->manifest,
+      "Deployment manifest (deploy/README.md): start the services of one host and supervise them");
   launch->add_option("--host", options->host, "With --manifest: the host whose services to start (default: the only one)");
   launch->add_flag("--ros2", options->ros2, "Also start rmc-ros2, the ROS 2 mirror on the same domain (docs/ros2.md)");
   launch->add_flag("--print", options->print, "Print the command lines of the services instead of starting them");

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -143,22 +145,30 @@ class Reader {
     return true;
   }
 
-  bool number(const YAML::Node& map, const std::string& path, const std::string& key, double& out, double low) {
+  // A finite number above `low` (exclusive).
+  bool positiveNumber(
+      const YAML::Node& map, const std::string& path, const std::string& key, double& out, double low) {
     const YAML::Node node = map[key];
     if (!node) return false;
+    const std::string expected = "expected a finite number > " + shownNumber(low) + ", got " + shown(node);
     try {
       if (!node.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
       const double value = node.as<double>();
-      if (!(value >= low)) {
-        error(join(path, key), "expected a number >= " + std::to_string(low) + ", got " + shown(node));
+      if (!(std::isfinite(value) && value > low)) {
+        error(join(path, key), expected);
         return false;
       }
       out = value;
       return true;
     } catch (const YAML::Exception&) {
-      error(join(path, key), "expected a number >= " + std::to_string(low) + ", got " + shown(node));
+      error(join(path, key), expected);
       return false;
     }
+  }
+  static std::string shownNumber(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
   }
 
   bool boolean(const YAML::Node& map, const std::string& path, const std::string& key, bool& out) {
@@ -293,7 +303,7 @@ Manifest loadManifest(const std::string& path) {
     for (std::size_t i = 0; i < m.overrides.size(); ++i)
       if (m.overrides[i].find('=') == std::string::npos)
         r.error("overrides[" + std::to_string(i) + "]", "expected key.path=value, got \"" + m.overrides[i] + "\"");
-  r.number(root, "", "duration_s", m.duration_s, 0.0);
+  r.positiveNumber(root, "", "duration_s", m.duration_s, 0.0);
   std::string mode = "realtime";
   r.oneOf(root, "", "mode", mode, {"lockstep", "realtime"});
   m.lockstep = mode == "lockstep";

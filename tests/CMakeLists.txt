@@ -69,6 +69,10 @@ rmc_add_gtest(rmc_test_core ${RMC_CORE_TESTS})
 target_link_libraries(rmc_test_core PRIVATE rmc_service_core rmc_bridge_core rmc::sim)
 target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
+# The recorder of `rmc launch` without DDS (services/recorder: RecordAssembler).
+rmc_add_gtest(rmc_test_recorder recorder/record_assembler_test.cpp)
+target_link_libraries(rmc_test_recorder PRIVATE rmc_service_common)
+
 # Transport backends (one binary per vendor, plus the cross-vendor and in-process tests). Each DDS test uses a
 # domain id of its own (see tests/transport/README.md) so that tests can run in parallel.
 file(GLOB RMC_TRANSPORT_TESTS CONFIGURE_DEPENDS transport/transport_*_test.cpp)
@@ -241,6 +245,15 @@ set_tests_properties(deploy.two_launches PROPERTIES LABELS "deploy;dds;multiproc
 add_test(NAME deploy.install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(deploy.install PROPERTIES LABELS "deploy;dds" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
                      FIXTURES_REQUIRED dds_shm)
+# The record covers every fault (issue 13, part 5): kill -9 of the controller in real time, the record reaches the
+# end of the bridge's run and the launch fails naming it. Domain 81, the services at SCHED_FIFO 40 where allowed.
+add_executable(rmc_test_launch_fault_record deploy/launch_fault_record_test.cpp)
+target_link_libraries(rmc_test_launch_fault_record PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_launch_fault_record PRIVATE ${RMC_TEST_DEFINITIONS})
+add_dependencies(rmc_test_launch_fault_record rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+gtest_discover_tests(rmc_test_launch_fault_record DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess;realtime" ENVIRONMENT "RMC_RT_PRIORITY=40"
+             FIXTURES_REQUIRED dds_shm)
 # ---- deploy (helper L) end
 
 # rmc safety stop / enable against a running real-time system, in a network namespace of its own.

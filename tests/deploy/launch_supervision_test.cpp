@@ -1,9 +1,10 @@
 // Supervised `rmc launch --manifest` (real DDS participants, domains 231 and 232, loopback):
-//   - real time, kill -9 of the controller: the bridge goes to a controlled stop (STOPPING -> HOLD), the launcher
-//     restarts the controller per its policy, the bridge re-activates, the run completes with exit code 0 and a
-//     run record. Restart-to-reactivation time is measured and printed.
-//   - real time, more failures than max_restarts: the launch fails with a message naming the policy and stops
-//     every service.
+//   - real time, kill -9 of the controller: the bridge goes to a controlled stop (STOPPING -> HOLD), the
+//   launcher
+//     restarts the controller per its policy, the bridge re-activates, the run completes with exit code 0 and
+//     a run record. Restart-to-reactivation time is measured and printed.
+//   - real time, more failures than max_restarts: the launch fails with a message naming the policy when the
+//     bridge's run ends, and stops every service.
 //   - lockstep, kill -9 of the controller: the run ends with an error (no restart: a restarted service cannot
 //     rejoin the lockstep barrier).
 // This test process watches the topics with a participant of its own and finds the services' pids in their
@@ -295,10 +296,14 @@ TEST(LaunchSupervision, KilledControllerIsRestartedAndTheBridgeReactivates) {
   fs::remove(csv);
 }
 
+// The restarts used up: the launch fails, naming the policy, once the bridge's run is over (the bridge holds
+// the robot meanwhile and its steps are recorded: issue 13, part 5), and every service is stopped.
 TEST(LaunchSupervision, MoreFailuresThanMaxRestartsFailTheLaunchAndStopEverything) {
   const int domain = 232;
-  const TempFile manifest(".yaml", realTimeManifest(domain, 1, 60.0));
+  const double duration_s = 15.0;
+  const TempFile manifest(".yaml", realTimeManifest(domain, 1, duration_s));
   Observer observer(domain, "panda");
+  const auto started = Clock::now();
   Launch launch({"--manifest", manifest.path()});
   std::vector<std::uint32_t> killed;
   for (int round = 0; round < 2; ++round) {
@@ -313,21 +318,29 @@ TEST(LaunchSupervision, MoreFailuresThanMaxRestartsFailTheLaunchAndStopEverythin
     killed.push_back(pid);
   }
   const auto second_kill = Clock::now();
-  const int code = launch.wait(30s);
+  const int code = launch.wait(90s);
   const double stop_s = std::chrono::duration<double>(Clock::now() - second_kill).count();
+  const double launch_s = std::chrono::duration<double>(Clock::now() - started).count();
   const std::string out = launch.output();
   EXPECT_EQ(code, 1) << out;
   EXPECT_NE(out.find("controller failed: killed by signal Killed"), std::string::npos) << out;
-  EXPECT_NE(out.find("restart policy on-failure: max_restarts 1 reached (1 restarts done): the launch fails"),
-            std::string::npos)
+  EXPECT_NE(
+      out.find("restart policy on-failure: max_restarts 1 reached (1 restarts done): the launch fails; the "
+               "bridge's steps are recorded until its run ends"),
+      std::string::npos)
       << out;
+  EXPECT_NE(out.find("rmc launch: failed: controller failed: killed by signal Killed"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("bridge exited"), std::string::npos) << "the bridge's run ended by itself\n" << out;
+  EXPECT_GE(launch_s, duration_s) << out;
   // Every other service was stopped by the launcher.
   for (const char* service : {"bridge", "trajectory", "estimator"}) {
     const tr::ServiceStatus* s = observer.status(service);
     ASSERT_NE(s, nullptr) << service;
     EXPECT_FALSE(alive(s->pid)) << service << " still running";
   }
-  std::printf("[ measured ] second kill -> launch exit %.2f s\n", stop_s);
+  std::printf("[ measured ] second kill -> launch exit %.2f s (the bridge's run: %.0f s)\n", stop_s,
+              duration_s);
 }
 
 // The bridge restarted by the launcher starts a new session (in HOLD, then ACTIVE on the controller's commands);

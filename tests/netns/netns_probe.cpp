@@ -55,7 +55,12 @@ int record(const svc::CommonOptions& common, const std::string& out, double time
   svc::ServiceSetup setup = svc::makeServiceSetup(options, tr::role::kRecorder);
   svc::makeLogger("netns-recorder", options.log_level);
   auto participant = tr::makeParticipant(setup.participant);
-  svc::Recorder recorder(*participant, setup);
+  std::ofstream csv(out);
+  if (!csv) {
+    spdlog::error("record: cannot write {}", out);
+    return 1;
+  }
+  svc::Recorder recorder(*participant, setup, &csv);
   svc::StatusBoard board(*participant, setup.robot, setup.qos[tr::TopicId::kStatus]);
   const auto start = std::chrono::steady_clock::now();
   bool announced = false;
@@ -79,18 +84,14 @@ int record(const svc::CommonOptions& common, const std::string& out, double time
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  recorder.poll();
-  int code = 0;
-  try {
-    const rmc::sim::RunRecord r = recorder.record();
-    rmc::sim::writeRunRecordCsvFile(out, r);
-    spdlog::info("run record: {} ({} rows)", out, r.size());
-    if (setup.mode == tr::Mode::kLockstep && !recorder.complete()) code = 1;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
+  recorder.finish();  // the last samples and every pending row, streamed into `out`
+  csv.close();
+  int code = csv.fail() ? 1 : 0;
+  spdlog::info("run record: {} ({} rows)", out, recorder.rows());
+  if (setup.mode == tr::Mode::kLockstep && !recorder.complete()) {
+    spdlog::error("{}", recorder.assembler().incompleteReason());
     code = 1;
   }
-  recorder.finish();
   return code;
 }
 
