@@ -8,6 +8,38 @@
 
 #include "commands.hpp"
 
+namespace {
+
+// "A subcommand is required" says neither which command nor what was given: name both, and the choices.
+// Returns false when `e` is not that error.
+bool explainMissingSubcommand(const CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_name() != "RequiredError" || std::string(e.what()).find("subcommand") == std::string::npos)
+    return false;
+  const CLI::App* command = &app;
+  std::string path = app.get_name().empty() ? "rmc" : app.get_name();
+  while (true) {  // the deepest subcommand that was parsed
+    const std::vector<const CLI::App*> parsed =
+        command->get_subcommands([](const CLI::App* s) { return s->parsed(); });
+    if (parsed.empty()) break;
+    command = parsed.front();
+    path += " " + command->get_name();
+  }
+  std::string choices;
+  const std::vector<const CLI::App*> subcommands =
+      command->get_subcommands([](const CLI::App*) { return true; });
+  for (std::size_t i = 0; i < subcommands.size(); ++i)
+    choices += (i == 0 ? "" : i + 1 == subcommands.size() ? " or " : ", ") + subcommands[i]->get_name();
+  const std::vector<std::string> given = command->remaining();
+  if (given.empty())
+    std::cerr << path << ": a subcommand is required: " << choices << " (" << path << " --help)\n";
+  else
+    std::cerr << path << ": unknown subcommand \"" << given.front() << "\", expected " << choices << " ("
+              << path << " --help)\n";
+  return true;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   // stdout carries the commands' output only (JSON lines, CSV, tables). spdlog's default logger writes to
   // stdout, so every log line of this process, from any library, goes through a stderr logger instead.
@@ -29,6 +61,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (explainMissingSubcommand(app, e)) return 2;  // a usage error, as every refused value of rmc
     return app.exit(e);
   } catch (const std::exception& e) {
     std::cerr << "rmc: error: " << e.what() << "\n";

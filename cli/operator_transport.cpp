@@ -1,6 +1,9 @@
 #include "operator_transport.hpp"
 
+#include <charconv>
 #include <cstdlib>
+#include <stdexcept>
+#include <string>
 
 namespace rmc::cli {
 
@@ -20,9 +23,28 @@ bool environmentFlag(const char* name) {
 
 }  // namespace
 
+int resolveOperatorDomain(const OperatorTransportOptions& o) {
+  constexpr int kHighest = 232;  // the highest domain id whose ports fit (secured deployments: 230)
+  if (o.domain != OperatorTransportOptions::kDomainNotGiven) {
+    if (o.domain < 0 || o.domain > kHighest)
+      throw std::invalid_argument("--domain: expected a DDS domain id 0.." + std::to_string(kHighest) +
+                                  ", got " + std::to_string(o.domain));
+    return o.domain;
+  }
+  const char* env = environment("RMC_DDS_DOMAIN");
+  if (!env) return 0;
+  const std::string text(env);
+  int domain = -1;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), domain);
+  if (error != std::errc() || end != text.data() + text.size() || domain < 0 || domain > kHighest)
+    throw std::invalid_argument("RMC_DDS_DOMAIN: expected a DDS domain id 0.." + std::to_string(kHighest) +
+                                ", got \"" + text + "\"");
+  return domain;
+}
+
 void addOperatorTransportOptions(CLI::App& command, OperatorTransportOptions& o, const std::string& default_enclave) {
   command.add_option("--dds", o.dds, "cyclonedds or fastdds (default: env RMC_DDS, else cyclonedds)");
-  command.add_option("--domain", o.domain, "DDS domain id (default: env RMC_DDS_DOMAIN, else 0)");
+  command.add_option("--domain", o.domain, "DDS domain id 0..232 (default: env RMC_DDS_DOMAIN, else 0)");
   command.add_flag("--loopback", o.loopback, "Loopback interface only (env RMC_DDS_LOOPBACK=1)");
   command.add_option("--peer", o.peers, "Unicast discovery peer IPv4 address (repeatable or A,B; every host)")->delimiter(',');
   command.add_option("--interface", o.interface_address, "IPv4 address of the network interface DDS uses");
@@ -38,8 +60,7 @@ std::unique_ptr<tr::Participant> makeOperatorParticipant(const OperatorTransport
   tr::ParticipantOptions options;
   const char* env_dds = environment("RMC_DDS");
   options.backend = !o.dds.empty() ? o.dds : (env_dds ? env_dds : "cyclonedds");
-  const char* env_domain = environment("RMC_DDS_DOMAIN");
-  options.domain_id = o.domain >= 0 ? o.domain : (env_domain ? std::atoi(env_domain) : 0);
+  options.domain_id = resolveOperatorDomain(o);
   options.loopback_only = o.loopback || environmentFlag("RMC_DDS_LOOPBACK");
   options.name = name;
   options.peers = o.peers;

@@ -4,7 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,8 +14,10 @@
 namespace rmc::cli {
 
 struct OperatorTransportOptions {
+  // --domain not given (then env RMC_DDS_DOMAIN, else 0). Any given value is checked, -1 included.
+  static constexpr int kDomainNotGiven = std::numeric_limits<int>::min();
   std::string dds;
-  int domain = -1;
+  int domain = kDomainNotGiven;
   bool loopback = false;
   std::vector<std::string> peers;
   std::string interface_address, discovery_server, keystore, enclave;
@@ -24,6 +26,10 @@ struct OperatorTransportOptions {
 
 // Adds --dds --domain --loopback --peer --interface --discovery-server --security --keystore --enclave.
 void addOperatorTransportOptions(CLI::App& command, OperatorTransportOptions& options, const std::string& default_enclave);
+
+// The DDS domain: --domain, else env RMC_DDS_DOMAIN, else 0. Throws std::invalid_argument naming the flag or
+// the variable unless it is 0..232.
+int resolveOperatorDomain(const OperatorTransportOptions& options);
 
 // A participant named `name`; the enclave defaults to `default_enclave`. Throws std::runtime_error /
 // std::invalid_argument with the flag, file or value at fault.

@@ -35,10 +35,12 @@ int runSafety(const SafetyOptions& o) {
                                                       {"reset", tr::request::kReset},
                                                       {"enable", tr::request::kEnable}};
   tr::SafetyRequest request;
-  if (!request.robot.assign(o.robot)) {
-    std::cerr << "rmc safety: --robot: expected at most 64 characters\n";
+  // The name becomes part of the topic names (rmc/<robot>/safety_request): the same rule as the services'.
+  if (std::string error = tr::checkName("--robot", o.robot); !error.empty()) {
+    std::cerr << "rmc safety: " << error << "\n";
     return 2;
   }
+  request.robot.assign(o.robot);
   request.request = kinds.at(o.request);
   request.issuer.assign("rmc-safety-" + std::to_string(getpid()));
   request.request_id = 1;

@@ -37,7 +37,7 @@ constexpr std::int64_t kWaitSliceNs = 100'000'000;  // longest block, so Ctrl-C 
 constexpr std::int32_t kEchoDepth = 100;            // a slow terminal drops the oldest, never back-pressures writers
 
 struct TopicOptions {
-  std::string dds;     // empty: env RMC_DDS, else fastdds
+  std::string dds;     // empty: env RMC_DDS, else cyclonedds
   std::string domain;  // text, so that a bad value is our exit 2 and not a CLI11 conversion error
   std::string robot = "panda";
   bool robot_given = false;

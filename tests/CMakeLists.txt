@@ -45,6 +45,10 @@ rmc_add_gtest(rmc_test_cli cli/dynamics_cli_test.cpp)
 target_link_libraries(rmc_test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(rmc_test_cli rmc)
 
+# Refused flag values and messages of rmc launch / topic / safety (no DDS participant; issue 10, items 12-16).
+rmc_add_gtest(rmc_test_launch_flags cli/launch_flags_test.cpp)
+add_dependencies(rmc_test_launch_flags rmc)
+
 # Control schemes and the single-process simulation: every *_test.cpp of the folder (one file per scheme group).
 file(GLOB RMC_CONTROL_TESTS CONFIGURE_DEPENDS control/*_test.cpp)
 list(FILTER RMC_CONTROL_TESTS EXCLUDE REGEX "no_allocation_test")
