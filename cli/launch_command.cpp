@@ -10,7 +10,9 @@
 // service ends the run (a restarted service cannot rejoin the lockstep barrier).
 //
 // End of a run: the bridge on this host exits; or, with the bridge on another host, the recorder has the whole
-// (lockstep) run or the remote bridge reports EXITED on the status topic.
+// (lockstep) run or the remote bridge reports EXITED on the status topic. In real time a failed service (no
+// restart left) does not end the run: the bridge's steps are recorded to its end, then the launch fails naming
+// it (the record covers every fault). In lockstep a failure ends the run at once.
 //
 // Exit codes: 0 run complete, 1 a service failed / timeout / incomplete record, 2 invalid input (nothing was
 // started), 130 interrupted.
@@ -64,7 +66,7 @@ struct LaunchOptions {
   std::string out;
   std::string plot;
   std::string latency_out;
-  double timeout_s = 0.0;          // 0: duration + 60 s (real time) or 600 s (lockstep)
+  double timeout_s = 0.0;          // not given: duration + 60 s (real time) or 600 s (lockstep); given: > 0
   int standby = 0;                 // extra controller instances (hot standby): standbyStrength()
   std::vector<std::string> start_order;   // --start-order: services in this order (tests: any order works)
   double start_delay_s = 0.0;             // --start-delay between two starts
