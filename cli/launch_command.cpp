@@ -79,6 +79,7 @@ struct LaunchOptions {
 // The network and security flags of addCommonOptions that `rmc launch` forwards to the services as given (each
 // service picks its own enclave, so --enclave is not forwarded).
 const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discovery-server", "--keystore"};
+const char* const kForwardedBoolFlags[] = {"--security"};
 
 // Real-time scheduling of the loop's services (rmc/rt/realtime.hpp): `--rt-priority N` (0 = off) or, in real time,
 // SCHED_FIFO 40 by default wherever this process is allowed it (root, CAP_SYS_NICE, an rtprio limit). The bridge
@@ -97,7 +98,6 @@ int servicePriority(int loop_priority, const std::string& service) {
   if (service == "estimator" || service == "trajectory") return std::max(1, loop_priority - 1);
   return 0;   // tools beside the loop (the ROS 2 mirror, a discovery server): never above anything else
 }
-const char* const kForwardedBoolFlags[] = {"--security"};
 
 // The participant's security and discovery-server settings (transport.hpp); false / empty with a transport
 // layer that has none.

@@ -432,6 +432,11 @@ Manifest loadManifest(const std::string& path) {
       r.error("services.controller", "required: a map (one controller) or a list of maps (hot standby)");
     } else if (controllers.IsSequence()) {
       if (controllers.size() == 0) r.error("services.controller", "expected at least one controller");
+      if (controllers.size() > 16)
+        r.error("services.controller",
+                "expected at most 16 controllers (the bridge binds at most 16 controller "
+                "ids), got " +
+                    std::to_string(controllers.size()));
       std::set<std::string> names;
       for (std::size_t i = 0; i < controllers.size(); ++i) {
         const std::string where = "services.controller[" + std::to_string(i) + "]";

@@ -49,7 +49,7 @@ struct Manifest {
   std::string scenario;            // absolute
   std::string config;              // absolute or empty
   std::vector<std::string> overrides;   // --set key=value for every service
-  double duration_s = -1.0;        // --duration (real time); < 0: the scenario's
+  double duration_s = -1.0;             // --duration; < 0: the scenario's
   bool lockstep = false;
   int domain = 0;
   std::string dds = "cyclonedds";  // default vendor

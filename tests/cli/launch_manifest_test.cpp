@@ -249,6 +249,30 @@ services:
     EXPECT_TRUE(contains(r2.out, missing.path() + key)) << key << "\n" << r2.out;
 }
 
+// Bounds of the work (issue 10, items 12-14): a run of a positive, finite duration, at most 16 controllers
+// (the bridge binds 16 controller ids).
+TEST(LaunchManifest, DurationMustBePositiveAndControllersAtMost16) {
+  std::string text = "scenario: " + kScenarios +
+                     "planar2_pd_gravity.yaml\nduration_s: 0\nhosts: {local: {address: "
+                     "127.0.0.1}}\nservices:\n  bridge: {}\n  trajectory: {}\n  controller:\n";
+  for (int i = 0; i < 17; ++i) text += "    - {name: c" + std::to_string(i) + "}\n";
+  const TempManifest m(text);
+  const CommandResult r = launch("--manifest " + m.path() + " --print");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_TRUE(contains(r.out, m.path() + ": duration_s: expected a finite number > 0, got \"0\"")) << r.out;
+  EXPECT_TRUE(contains(r.out, m.path() +
+                                  ": services.controller: expected at most 16 controllers (the bridge binds "
+                                  "at most 16 controller ids), got 17"))
+      << r.out;
+  const TempManifest infinite("scenario: " + kScenarios +
+                              "planar2_pd_gravity.yaml\nduration_s: .inf\n"
+                              "hosts: {local: {address: 127.0.0.1}}\nservices: {bridge: {}, trajectory: {}, "
+                              "controller: {}}\n");
+  const CommandResult r2 = launch("--manifest " + infinite.path() + " --print");
+  EXPECT_EQ(r2.exit_code, 2) << r2.out;
+  EXPECT_TRUE(contains(r2.out, "duration_s: expected a finite number > 0, got \".inf\"")) << r2.out;
+}
+
 TEST(LaunchManifest, HostIsRequiredForServicesWhenThereAreSeveralHosts) {
   const TempManifest m("scenario: " + kScenarios + R"(planar2_pd_gravity.yaml
 hosts: {a: {address: 10.0.0.1}, b: {address: 10.0.0.2}}
