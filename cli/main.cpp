@@ -16,7 +16,7 @@ bool explainMissingSubcommand(const CLI::App& app, const CLI::ParseError& e) {
   if (e.get_name() != "RequiredError" || std::string(e.what()).find("subcommand") == std::string::npos)
     return false;
   const CLI::App* command = &app;
-  std::string path = app.get_name().empty() ? "rmc" : app.get_name();
+  std::string path = "rmc";   // not argv[0]: the messages of rmc name it so
   while (true) {  // the deepest subcommand that was parsed
     const std::vector<const CLI::App*> parsed =
         command->get_subcommands([](const CLI::App* s) { return s->parsed(); });
