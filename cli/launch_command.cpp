@@ -72,8 +72,10 @@ struct LaunchOptions {
   double start_delay_s = 0.0;             // --start-delay between two starts
   std::string manifest;                   // --manifest
   bool ros2 = false;                      // --ros2: also start rmc-ros2, the ROS 2 mirror (docs/ros2.md)
+  int ros2_subscribers = 0;               // --ros2-subscribers N: the mirror waits for N ROS 2 subscribers
   std::string host;                       // --host
   bool print = false;                     // --print
+  bool keep_logs = false;                 // --keep-logs: keep the services' logs after a successful run too
 };
 
 // The network and security flags of addCommonOptions that `rmc launch` forwards to the services as given (each
@@ -82,15 +84,17 @@ const char* const kForwardedValueFlags[] = {"--peer", "--interface", "--discover
 const char* const kForwardedBoolFlags[] = {"--security"};
 
 // Real-time scheduling of the loop's services (rmc/rt/realtime.hpp): `--rt-priority N` (0 = off) or, in real time,
-// SCHED_FIFO 40 by default wherever this process is allowed it (root, CAP_SYS_NICE, an rtprio limit). The bridge
+// SCHED_FIFO 40 by default wherever this process is allowed it (root, CAP_SYS_NICE, an rtprio limit); in lockstep
+// only an explicit --rt-priority (the environment's RMC_RT_PRIORITY is for real time). The bridge
 // and the controllers run at N (they are the loop), the estimator and the trajectory generator at N - 1 (their
 // outputs are used a step later), the recorder inside `rmc launch` at normal priority.
 constexpr int kDefaultRtPriority = 40;
 int loopPriority(const CLI::App& app, int given, bool lockstep) {
   const CLI::Option* option = app.get_option_no_throw("--rt-priority");
   if (option && option->count() > 0) return given;
+  if (lockstep) return 0;   // lockstep runs flat out: at SCHED_FIFO it would starve the recorder on a small machine
   if (const char* env = std::getenv("RMC_RT_PRIORITY"); env && *env) return std::atoi(env);
-  return !lockstep && rmc::rt::realTimeAllowed(kDefaultRtPriority) ? kDefaultRtPriority : 0;
+  return rmc::rt::realTimeAllowed(kDefaultRtPriority) ? kDefaultRtPriority : 0;
 }
 int servicePriority(int loop_priority, const std::string& service) {
   if (loop_priority <= 0) return 0;
@@ -775,7 +779,9 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
     if (std::system(command.c_str()) != 0) logger->warn("plot failed: {}", command);
     else logger->info("plot: {}", o.plot);
   }
-  if (code == 0) {
+  if (code == 0 && o.keep_logs) {
+    std::fprintf(stderr, "rmc launch: service logs in %s\n", log_dir.c_str());
+  } else if (code == 0) {
     std::filesystem::remove_all(log_dir);
   } else {
     for (const std::string& f : failed) std::fprintf(stderr, "rmc launch: failed: %s\n", f.c_str());
@@ -989,6 +995,7 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
       std::string names = "controller";
       for (int s = 0; s < o.standby; ++s) names += ",controller-standby-" + std::to_string(s + 1);
       args.insert(args.end(), {"--controllers", names});
+      if (o.ros2 && lockstep) args.insert(args.end(), {"--wait-for", "ros2"});   // every step reaches the mirror
     }
     return args;
   };
@@ -1026,6 +1033,7 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
     ProcessPlan p;
     p.instance = p.service = "ros2";
     p.args = argsFor("ros2", "ros2");
+    if (o.ros2_subscribers > 0) p.args.insert(p.args.end(), {"--wait-subscribers", std::to_string(o.ros2_subscribers)});
     plan.processes.push_back(p);
   }
   if (o.print) {
@@ -1071,6 +1079,11 @@ void registerLaunchCommands(CLI::App& app) {
       "--manifest", options->manifest,
       "Deployment manifest (deploy/README.md): start the services of one host and supervise them");
   launch->add_option("--host", options->host, "With --manifest: the host whose services to start (default: the only one)");
+  launch->add_flag("--keep-logs", options->keep_logs, "Keep the services' logs (printed path) after a run that succeeded");
+  launch->add_option("--ros2-subscribers", options->ros2_subscribers,
+                     "With --ros2: the run starts once this many ROS 2 subscribers of rt/<robot>/joint_states matched "
+                     "(lockstep: a recording gets every step)")
+      ->check(CLI::Range(0, 64));
   launch->add_flag("--ros2", options->ros2, "Also start rmc-ros2, the ROS 2 mirror on the same domain (docs/ros2.md)");
   launch->add_flag("--print", options->print, "Print the command lines of the services instead of starting them");
   launch->callback([options, launch] {

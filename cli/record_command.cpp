@@ -17,6 +17,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -99,8 +100,7 @@ tr::ParticipantOptions operatorParticipantOptions(const OperatorTransportOptions
   tr::ParticipantOptions options;
   const char* env_dds = environment("RMC_DDS");
   options.backend = !o.dds.empty() ? o.dds : (env_dds ? env_dds : "cyclonedds");
-  const char* env_domain = environment("RMC_DDS_DOMAIN");
-  options.domain_id = o.domain >= 0 ? o.domain : (env_domain ? std::atoi(env_domain) : 0);
+  options.domain_id = rmc::cli::resolveOperatorDomain(o);   // --domain, RMC_DDS_DOMAIN, 0; refuses what is not 0..232
   const char* env_loopback = environment("RMC_DDS_LOOPBACK");
   options.loopback_only = o.loopback || (env_loopback && std::string(env_loopback) != "0" &&
                                          std::string(env_loopback) != "false");
@@ -133,6 +133,7 @@ struct RecordOptions {
   double duration_s = 0;
   std::vector<std::string> topics;
   bool lockstep = false;
+  double wait_s = 10;   // --wait: the duration starts once the loop's writers matched (at most this long)
 };
 
 std::atomic<bool> g_stop{false};
@@ -182,11 +183,41 @@ int runRecord(const RecordOptions& o) {
   std::fprintf(stderr, "rmc record: recording %zu topics of robot %s (%s, domain %d) to %s%s\n", topics.size(),
                o.robot.c_str(), options.backend.c_str(), options.domain_id, o.out.c_str(),
                o.duration_s > 0 ? (" for " + std::to_string(o.duration_s) + " s").c_str() : " until Ctrl-C");
-  const auto start = std::chrono::steady_clock::now();
+  // --duration counts from the moment the loop's writers matched: joining a running loop takes a participant
+  // 0.1..3 s of discovery (more beside a real-time loop), and a short recording would miss whole topics.
+  // Recording starts at once; the clock waits for a joint_state writer, then (at most 2 s more) for
+  // torque_command and setpoint, or --wait seconds in all.
+  std::vector<std::size_t> loop_readers;   // joint_state first
+  for (const char* key : {"joint_state", "torque_command", "setpoint"})
+    for (std::size_t i = 0; i < topics.size(); ++i)
+      if (topics[i].key == key) loop_readers.push_back(i);
+  const auto opened = std::chrono::steady_clock::now();
+  auto start = opened;
+  bool clock_started = o.duration_s <= 0 || o.wait_s <= 0 || loop_readers.empty();
+  std::optional<std::chrono::steady_clock::time_point> first_match;
+  auto seconds = [](auto d) { return std::chrono::duration<double>(d).count(); };
   rmc::raw_dds::SerializedSample sample;
   try {
     while (!g_stop) {
-      if (o.duration_s > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(o.duration_s))
+      const auto now = std::chrono::steady_clock::now();
+      if (!clock_started) {
+        const bool state_matched = readers[loop_readers.front()]->matched() > 0;
+        if (state_matched && !first_match) first_match = now;
+        bool all = state_matched;
+        for (std::size_t i : loop_readers) all = all && readers[i]->matched() > 0;
+        const bool waited_enough = seconds(now - opened) >= o.wait_s || (first_match && seconds(now - *first_match) >= 2.0);
+        if (all || waited_enough) {
+          clock_started = true;
+          start = now;
+          if (!state_matched)
+            std::fprintf(stderr, "rmc record: no joint_state writer matched in %.1f s (--wait); recording %g s anyway\n",
+                         seconds(now - opened), o.duration_s);
+          else
+            std::fprintf(stderr, "rmc record: the loop's writers matched after %.2f s; recording %g s from now\n",
+                         seconds(now - opened), o.duration_s);
+        }
+      }
+      if (clock_started && o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s))
         break;
       readers.front()->waitForData(std::chrono::milliseconds(5));
       for (std::size_t i = 0; i < readers.size(); ++i) {
@@ -330,7 +361,13 @@ void registerRecordCommands(CLI::App& app) {
       "record", "Record rmc's topics (and the ROS 2 mirror's) into an MCAP file; --csv: a recording's run record");
   record->add_option("--out", o->out, "The MCAP file to write (with --csv: the CSV file; default stdout)");
   record->add_option("--csv", o->csv, "Write the run record (CSV of rmc sim) of this MCAP recording instead");
-  record->add_option("--duration", o->duration_s, "Stop after this many seconds (default: at Ctrl-C / SIGTERM)");
+  record->add_option("--duration", o->duration_s,
+                     "Stop after this many seconds, counted from the loop's writers matching (default: at Ctrl-C / "
+                     "SIGTERM)");
+  record->add_option("--wait", o->wait_s,
+                     "With --duration: wait at most this long [s] for the loop's writers before counting (0: count "
+                     "from the start)")
+      ->check(CLI::Range(0.0, 3600.0));
   record->add_option("--topics", o->topics, "Topics to record (keys or full names, comma separated; default: all)")
       ->delimiter(',');
   record->add_option("--robot", o->robot, "Robot name (topic prefix)");

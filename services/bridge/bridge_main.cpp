@@ -46,6 +46,7 @@ struct BridgeOptions {
   std::string latency_out;   // --latency-out CSV of per-step state -> command latency
   std::vector<std::string> controllers;         // --controllers (config bridge.controllers, default "controller")
   std::vector<std::string> safety_requesters;   // --safety-requesters (config bridge.safety_requesters)
+  std::vector<std::string> wait_for;            // --wait-for: lockstep also waits for these services (rmc-ros2)
 };
 
 // A list of names from the config (bridge.controllers, bridge.safety_requesters).
@@ -294,11 +295,13 @@ class BridgeService {
     std::vector<std::string> peers = {"trajectory", "controller"};
     if (with_estimator) peers.emplace_back("estimator");
     if (setup.with_recorder) peers.emplace_back("recorder");
+    for (const std::string& extra : options_.wait_for) peers.push_back(extra);   // each reads joint_state too
+    const int expected_readers = expected + static_cast<int>(options_.wait_for.size());
     bool mismatch = false;
     const bool ok = kit_.waitUntil(
         [&] {
           kit_.board().poll();
-          bool ready = state_pub_.matched() >= expected && command_sub_->matched() >= 1;
+          bool ready = state_pub_.matched() >= expected_readers && command_sub_->matched() >= 1;
           for (const std::string& peer : peers) {
             const tr::ServiceStatus* s = kit_.board().find(peer);
             if (!s || (s->state != tr::service_state::kRunning && s->state != tr::service_state::kDegraded)) {
@@ -621,6 +624,10 @@ int main(int argc, char** argv) {
         app.add_option("--controllers", bridge.controllers,
                        "Controller ids whose commands are applied (default: config bridge.controllers, "
                        "\"controller\"; \"*\" = any)")
+            ->delimiter(',');
+        app.add_option("--wait-for", bridge.wait_for,
+                       "Lockstep: also wait for these services (their RUNNING status and a joint_state reader each) "
+                       "before the first step, e.g. ros2 (rmc launch --ros2 passes it)")
             ->delimiter(',');
         app.add_option("--safety-requesters", bridge.safety_requesters,
                        "Issuers whose safety requests are accepted (default: config bridge.safety_requesters, "

@@ -6,7 +6,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -55,7 +57,8 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--config", o.config, "Deployment config file (transport, QoS, per-service sections)")
       ->check(CLI::ExistingFile);
   app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, cyclonedds)");
-  app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)");
+  app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)")
+      ->check(CLI::Range(0, 232));
   app.add_flag("--lockstep", o.lockstep, "Lockstep mode: deterministic, reliable topics, faster than real time");
   app.add_flag("--realtime", o.realtime, "Real-time mode (default): the bridge clocks the loop at rate_hz");
   app.add_flag("--loopback", o.loopback, "Use the loopback interface only (tests; env RMC_DDS_LOOPBACK=1)");
@@ -63,7 +66,21 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--name", o.name, "Instance name (status, controller id); default: the role");
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
-  app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s");
+  app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            double value = 0;
+            try {
+              std::size_t used = 0;
+              value = std::stod(text, &used);
+              if (used != text.size()) return std::string("not a number");
+            } catch (const std::exception&) {
+              return std::string("not a number");
+            }
+            return std::isfinite(value) && value > 0 && value <= 1e7 ? std::string()
+                                                                      : "expected a finite time > 0 s and <= 1e7 s";
+          },
+          "SECONDS > 0"));
   app.add_option("--peer", o.peers, "Unicast discovery peer: IPv4 address of a host of the deployment (repeatable; "
                                      "list every host, this one too; or A,B); multicast discovery off")
       ->delimiter(',');
@@ -206,7 +223,12 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     errors.push_back(where("") + ": expected a map");
   }
   if (const char* env = std::getenv("RMC_DDS"); env && *env) backend = env;
-  if (const char* env = std::getenv("RMC_DDS_DOMAIN"); env && *env) domain = std::atoi(env);
+  if (const char* env = std::getenv("RMC_DDS_DOMAIN"); env && *env) {
+    char* end = nullptr;
+    const long value = std::strtol(env, &end, 10);
+    if (*end != '\0') errors.push_back(std::string("RMC_DDS_DOMAIN=") + env + ": expected a domain id 0..232");
+    else domain = static_cast<int>(std::clamp<long>(value, -1, 1000));
+  }
   envFlag("RMC_DDS_LOOPBACK", loopback);
   if (!options.dds.empty()) backend = options.dds;
   if (options.domain >= 0) domain = options.domain;
@@ -250,7 +272,8 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   // values are checked with the rest.
   {
     int rt_priority = options.rt_priority;
-    if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt_priority == 0 && env && *env) rt_priority = std::atoi(env);
+    if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt_priority == 0 && !options.lockstep && env && *env)
+      rt_priority = std::atoi(env);
     if (std::string e = rmc::rt::checkPriority("--rt-priority / RMC_RT_PRIORITY", rt_priority); !e.empty())
       errors.push_back(e);
     std::string cpus = options.cpus;
@@ -281,6 +304,11 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     setup.period_s = 1.0 / setup.scenario.rate_hz;
     setup.steps = setup.scenario.steps();
     if (options.duration_s >= 0) setup.steps = std::lround(options.duration_s * setup.scenario.rate_hz);
+    // The bound every run obeys (the recorder's kMaxRunSteps, the bridge's per-step latency record).
+    constexpr long kMaxSteps = 10'000'000;
+    if (setup.steps < 1 || setup.steps > kMaxSteps)
+      errors.push_back("duration x rate_hz = " + std::to_string(setup.steps) + " steps: expected 1.." +
+                       std::to_string(kMaxSteps) + " (--duration, duration_s, rate_hz)");
     setup.qos_settings.period_s = setup.period_s;
     setup.qos = tr::qosTable(setup.mode, setup.qos_settings);
     if (transport && transport.IsMap() && transport["qos"])
@@ -309,7 +337,10 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
 rmc::rt::RealTimeReport applyServiceRealTime(const CommonOptions& options, std::uint8_t role) {
   rmc::rt::RealTimeOptions rt;
   rt.priority = options.rt_priority;
-  if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt.priority == 0 && env && *env) rt.priority = std::atoi(env);
+  // RMC_RT_PRIORITY is for real time: a lockstep run goes flat out and at SCHED_FIFO would starve everything
+  // else on the machine (its recorder too); lockstep takes only an explicit --rt-priority.
+  if (const char* env = std::getenv("RMC_RT_PRIORITY"); rt.priority == 0 && !options.lockstep && env && *env)
+    rt.priority = std::atoi(env);
   std::string cpus = options.cpus;
   if (const char* env = std::getenv("RMC_CPUS"); cpus.empty() && env && *env) cpus = env;
   if (!cpus.empty()) rt.cpus = rmc::rt::parseCpuList(cpus);   // checked by makeServiceSetup

@@ -90,7 +90,26 @@ class MirrorService {
                  topics_.tracking_error, topics_.diagnostics, topics_.joint_trajectory);
   }
 
-  int run() {
+  // Subscribers that must have matched rt/<robot>/joint_states before the mirror reports RUNNING (lockstep: the
+  // bridge waits for that status, so a ROS 2 recording started before the run gets it from the first step).
+  bool waitForSubscribers(int wanted) {
+    if (wanted <= 0) return true;
+    status_.setState(tr::service_state::kWaiting,
+                     "waiting for " + std::to_string(wanted) + " ROS 2 subscriber(s) of " + topics_.joint_states);
+    while (!stopRequested()) {
+      if (joint_states_->matched() >= wanted) return true;
+      status_.publish();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  int run(int wait_subscribers) {
+    if (!waitForSubscribers(wait_subscribers)) {
+      status_.setState(tr::service_state::kExited, "stopped while waiting for ROS 2 subscribers");
+      status_.flush();
+      return 0;
+    }
     status_.setState(tr::service_state::kRunning, "mirroring to ROS 2");
     const bool lockstep = setup_.mode == tr::Mode::kLockstep;
     std::int64_t last_diagnostics_ns = 0, exit_seen_ns = 0;
@@ -269,6 +288,11 @@ int main(int argc, char** argv) {
   std::string ros_dds;
   app.add_option("--ros2-dds", ros_dds, "Vendor of the ROS 2 side (default: --dds)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  int wait_subscribers = 0;
+  app.add_option("--wait-subscribers", wait_subscribers,
+                 "Report RUNNING only once this many ROS 2 subscribers of rt/<robot>/joint_states matched (lockstep: "
+                 "the run starts after; default 0)")
+      ->check(CLI::Range(0, 64));
   CLI11_PARSE(app, argc, argv);
   installSignalHandlers();
   if (options.name.empty()) options.name = "ros2";
@@ -276,7 +300,7 @@ int main(int argc, char** argv) {
     ServiceSetup setup = makeServiceSetup(options, rmc::transport::role::kCli);
     makeLogger(setup.instance, options.log_level);
     MirrorService service(setup, ros_dds);
-    const int code = service.run();
+    const int code = service.run(wait_subscribers);
     armShutdownWatchdog(3.0, code);
     return code;
   } catch (const std::exception& e) {

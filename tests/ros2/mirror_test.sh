@@ -6,7 +6,8 @@
 # realtime: rt/panda/joint_states at the loop's rate with the URDF names, setpoint, tracking error, diagnostics;
 #   a JointTrajectory is followed (the setpoint reaches it) and one with an unknown joint is refused on
 #   rt/diagnostics with the reason.
-# lockstep: every joint_state after the probe matched arrives, equal bit for bit to the run record's q.
+# lockstep: the run starts once the probe matched (--ros2-subscribers 1); every joint_state arrives, equal bit for
+#   bit to the run record's q.
 set -u
 rmc=$1 probe=$2 scenario=$3 a=$4 b=$5 domain=$6 mode=$7 work=$8
 mkdir -p "$work"
@@ -43,7 +44,7 @@ else
   listener=$!
   pids+=($listener)
   sleep 2
-  "$rmc" launch "$scenario" --lockstep --loopback --ros2 --domain "$domain" --dds "$a" --duration 2 \
+  "$rmc" launch "$scenario" --lockstep --loopback --ros2 --ros2-subscribers 1 --domain "$domain" --dds "$a" --duration 2 \
     --out "$work/run.csv" >"$work/launch.out" 2>"$work/launch.log" || fail "rmc launch --lockstep --ros2"
   touch "$work/run.csv.done"
   wait "$listener" || fail "listen (lockstep)"

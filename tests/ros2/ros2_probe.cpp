@@ -68,6 +68,9 @@ class FastNode final : public Node {
     qos.transport().use_builtin_transports = false;
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    // Loopback has no multicast here: discovery goes to the well-known unicast ports of participant ids 0..31
+    // (the rmc participants do the same; the launch alone has eight, the default range is four).
+    udp->maxInitialPeersRange = 32;
     qos.transport().user_transports.push_back(udp);
     qos.wire_protocol().builtin.discovery_config.initial_announcements.count = 20;
     participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, qos);
@@ -378,6 +381,8 @@ int listen(const std::string& dds, int domain, const std::string& robot, double 
         break;
       }
     check(start < rows.size(), "the first received joint_state is a row of " + csv);
+    // The run waited for this subscriber (rmc launch --ros2-subscribers 1): the first row is the first state.
+    check(start == 0, "the first received joint_state is the run record's first row (row " + std::to_string(start) + ")");
     std::size_t equal = 0;
     for (std::size_t i = 0; start + i < rows.size() && i < states.size(); ++i)
       if (rows[start + i] == states[i].position) ++equal;
