@@ -57,8 +57,7 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--config", o.config, "Deployment config file (transport, QoS, per-service sections)")
       ->check(CLI::ExistingFile);
   app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, cyclonedds)");
-  app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)")
-      ->check(CLI::Range(0, 232));
+  app.add_option("--domain", o.domain, "DDS domain id 0..232 (default: config, env RMC_DDS_DOMAIN, 0)");
   app.add_flag("--lockstep", o.lockstep, "Lockstep mode: deterministic, reliable topics, faster than real time");
   app.add_flag("--realtime", o.realtime, "Real-time mode (default): the bridge clocks the loop at rate_hz");
   app.add_flag("--loopback", o.loopback, "Use the loopback interface only (tests; env RMC_DDS_LOOPBACK=1)");
@@ -66,21 +65,7 @@ void addCommonOptions(CLI::App& app, CommonOptions& o) {
   app.add_option("--name", o.name, "Instance name (status, controller id); default: the role");
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
-  app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s")
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            double value = 0;
-            try {
-              std::size_t used = 0;
-              value = std::stod(text, &used);
-              if (used != text.size()) return std::string("not a number");
-            } catch (const std::exception&) {
-              return std::string("not a number");
-            }
-            return std::isfinite(value) && value > 0 && value <= 1e7 ? std::string()
-                                                                      : "expected a finite time > 0 s and <= 1e7 s";
-          },
-          "SECONDS > 0"));
+  app.add_option("--duration", o.duration_s, "Run for this long [s] instead of the scenario's duration_s");
   app.add_option("--peer", o.peers, "Unicast discovery peer: IPv4 address of a host of the deployment (repeatable; "
                                      "list every host, this one too; or A,B); multicast discovery off")
       ->delimiter(',');
@@ -303,12 +288,18 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
                        " joints, the DDS messages carry at most " + std::to_string(tr::kMaxDof));
     setup.period_s = 1.0 / setup.scenario.rate_hz;
     setup.steps = setup.scenario.steps();
-    if (options.duration_s >= 0) setup.steps = std::lround(options.duration_s * setup.scenario.rate_hz);
+    // --duration: checked here with every other problem (rmc launch reports them all at once).
+    const bool duration_given = options.duration_s >= 0 || !std::isfinite(options.duration_s);
+    if (duration_given && !(std::isfinite(options.duration_s) && options.duration_s > 0 && options.duration_s <= 1e9))
+      errors.push_back("--duration " + std::to_string(options.duration_s) + ": expected a finite time > 0 s");
+    else if (duration_given)
+      setup.steps = std::lround(options.duration_s * setup.scenario.rate_hz);
     // The bound every run obeys (the recorder's kMaxRunSteps, the bridge's per-step latency record).
     constexpr long kMaxSteps = 10'000'000;
     if (setup.steps < 1 || setup.steps > kMaxSteps)
-      errors.push_back("duration x rate_hz = " + std::to_string(setup.steps) + " steps: expected 1.." +
-                       std::to_string(kMaxSteps) + " (--duration, duration_s, rate_hz)");
+      errors.push_back("the run: duration x rate_hz is " + std::to_string(setup.steps) + " steps: expected " +
+                       (setup.steps < 1 ? std::string("at least 1 step") : "at most " + std::to_string(kMaxSteps) + " steps per run") +
+                       " (--duration, duration_s, rate_hz)");
     setup.qos_settings.period_s = setup.period_s;
     setup.qos = tr::qosTable(setup.mode, setup.qos_settings);
     if (transport && transport.IsMap() && transport["qos"])

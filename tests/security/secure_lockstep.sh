@@ -43,7 +43,8 @@ for attempt in 1 2; do
   stalled=""
   if (( code != 0 )); then
     logs=$(sed -n 's/.*service logs in \([^ ]*\).*/\1/p' "$out/attempt$attempt.txt" | tail -1)
-    last=$(grep -h "status " "$logs/bridge.log" 2>/dev/null | tail -1)
+    # The bridge's last status before it exited (it logs EXITED when the launch stops it).
+    last=$(grep -h "status " "$logs/bridge.log" 2>/dev/null | grep -v "status EXITED" | tail -1)
     [[ "$last" == *"waiting for the services"* ]] && stalled="the start-up (bridge: ${last##*] })"
   elif [[ -z "$observer_states" ]] || (( observer_states < 1 )); then
     stalled="the observer identity's handshake with the bridge (it saw ${observer_states:-no} joint_state)"
