@@ -509,6 +509,16 @@ void armShutdownWatchdog(double seconds, int code) {
   }).detach();
 }
 
+void armStopWatchdog(double seconds) {
+  std::thread([seconds] {
+    while (!stopRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    std::fprintf(stderr, "shutdown: still running %.1f s after SIGTERM / SIGINT (a transport teardown that hangs); "
+                         "exiting without it\n", seconds);
+    std::_Exit(0);
+  }).detach();
+}
+
 void sleepUntilNs(std::int64_t deadline_ns) {
   timespec ts{};
   ts.tv_sec = deadline_ns / 1'000'000'000;

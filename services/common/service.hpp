@@ -182,6 +182,8 @@ std::string hostName();
 // exits with `code` anyway (logged). Fast DDS 2.9 participants sometimes block in teardown while peers keep
 // sending; a service must never hang on SIGTERM.
 void armShutdownWatchdog(double seconds, int code);
+// After SIGTERM / SIGINT, the process ends within `seconds` whatever hangs (exit code 0: the stop was asked for).
+void armStopWatchdog(double seconds);
 
 // Sleeps until an absolute CLOCK_MONOTONIC time [ns].
 void sleepUntilNs(std::int64_t deadline_ns);

@@ -60,6 +60,7 @@ void ServiceKit::run(std::chrono::milliseconds tick, const std::function<bool(st
 }
 
 int ServiceKit::shutdown(int code, const std::string& detail) {
+  armShutdownWatchdog(6.0, code);   // the status flush and the transport teardown that follow end in time
   ready_.store(false, std::memory_order_release);
   {
     const std::lock_guard lock(mutex_);   // a callback still running finishes first
@@ -86,6 +87,7 @@ int serviceMain(int argc, char** argv, std::uint8_t role, const char* title,
     for (const std::string& problem : report.problems) spdlog::warn("real-time set-up: {}", problem);
     if (report.scheduled || report.affinity_set) spdlog::info("real-time set-up: {}", report.describe());
     warnIfUnsecured(setup);
+    armStopWatchdog(5.0);   // measured: a Fast DDS service at SCHED_FIFO that did not end on SIGTERM in 10 s
     const int code = run(setup, options);
     armShutdownWatchdog(3.0, code);
     return code;
