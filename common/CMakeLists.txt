@@ -29,12 +29,22 @@ target_include_directories(rmc_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/includ
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/control)
 target_link_libraries(rmc_control PUBLIC rmc::dynamics PRIVATE rmc_warnings)
 
+# Safety (transport-free): the supervisor that the bridge and `rmc sim` both run, the momentum observer, the
+# `safety:` settings and the black box.
+find_package(Threads REQUIRED)
+file(GLOB RMC_SAFETY_SOURCES CONFIGURE_DEPENDS src/safety/*.cpp)
+add_library(rmc_safety ${RMC_SAFETY_SOURCES})
+add_library(rmc::safety ALIAS rmc_safety)
+target_include_directories(rmc_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rmc_safety PUBLIC rmc::control rmc::dynamics Threads::Threads
+                                 PRIVATE rmc_warnings urdfdom::urdfdom_model)
+
 # Single-process simulation: plant, trajectories, scenarios, closed loop, run record.
 file(GLOB RMC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(rmc_sim ${RMC_SIM_SOURCES})
 add_library(rmc::sim ALIAS rmc_sim)
 target_include_directories(rmc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rmc_sim PUBLIC rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
+target_link_libraries(rmc_sim PUBLIC rmc::safety rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
 
 # Transport: the interface, the QoS table and the in-process backend (no vendor code).
 add_library(rmc_transport

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "rmc/bridge/driver_loader.hpp"
-#include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/dynamics/urdf_model_builder.hpp"
 #include "rmc/sim/scenario.hpp"
 
@@ -16,9 +16,9 @@
 
 namespace {
 
-using rmc::bridge::SafetySupervisor;
-using rmc::bridge::SupervisorConfig;
-using rmc::bridge::SupervisorEvent;
+using rmc::safety::SafetySupervisor;
+using rmc::safety::SupervisorConfig;
+using rmc::safety::SupervisorEvent;
 
 TEST(BridgeAllocation, SupervisorHotPathDoesNotAllocate) {
   const rmc::dynamics::Model model =

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/dynamics.hpp"
 #include "rmc/sim/plant.hpp"
 #include "rmc/sim/scenario.hpp"
@@ -18,10 +18,10 @@
 
 namespace {
 
-using rmc::bridge::CommandCheck;
-using rmc::bridge::SafetySupervisor;
-using rmc::bridge::SupervisorConfig;
-using rmc::bridge::SupervisorEvent;
+using rmc::safety::CommandCheck;
+using rmc::safety::SafetySupervisor;
+using rmc::safety::SupervisorConfig;
+using rmc::safety::SupervisorEvent;
 namespace state = rmc::transport::supervisor;
 namespace reason = rmc::transport::reason;
 

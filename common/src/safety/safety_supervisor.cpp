@@ -1,4 +1,4 @@
-#include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/safety_supervisor.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include "rmc/dynamics/rnea.hpp"
 #include "rmc/transport/messages.hpp"
 
-namespace rmc::bridge {
+namespace rmc::safety {
 
 namespace {
 
@@ -439,4 +439,4 @@ double SafetySupervisor::stopTimeBound(const Eigen::VectorXd& qd) const {
   return config_.command_timeout_s + longest + 5.0 / std::max(config_.stop_gain, 1e-9);
 }
 
-}  // namespace rmc::bridge
+}  // namespace rmc::safety
