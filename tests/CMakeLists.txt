@@ -88,6 +88,14 @@ if(RMC_BRIDGE_TESTS)
   add_dependencies(rmc_test_bridge rmc_driver_sim)
 endif()
 
+# Safety library: momentum observer, `safety:` settings, black box, supervisor in the closed loop (the
+# supervisor's unit and allocation tests are in bridge/, where they were before the move).
+file(GLOB RMC_SAFETY_TESTS CONFIGURE_DEPENDS safety/*_test.cpp)
+if(RMC_SAFETY_TESTS)
+  rmc_add_gtest(rmc_test_safety ${RMC_SAFETY_TESTS})
+  target_link_libraries(rmc_test_safety PRIVATE rmc::safety rmc::sim rmc::control)
+endif()
+
 rmc_add_gtest(rmc_test_topic_cli cli/topic_cli_test.cpp)
 target_link_libraries(rmc_test_topic_cli PRIVATE rmc::transport_all nlohmann_json::nlohmann_json)
 add_dependencies(rmc_test_topic_cli rmc)
