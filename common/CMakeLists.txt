@@ -37,7 +37,7 @@ add_library(rmc_safety ${RMC_SAFETY_SOURCES})
 add_library(rmc::safety ALIAS rmc_safety)
 target_include_directories(rmc_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rmc_safety PUBLIC rmc::control rmc::dynamics Threads::Threads
-                                 PRIVATE rmc_warnings urdfdom::urdfdom_model)
+                                 PRIVATE rmc_warnings tinyxml2::tinyxml2)
 
 # Single-process simulation: plant, trajectories, scenarios, closed loop, run record.
 file(GLOB RMC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)

@@ -595,9 +595,12 @@ TEST(SafetySupervisor, CommandsWhileStoppingDoNotReactivateBeforeHold) {
     supervisor.cycle(k * 1e-3, k, q, qd, &command, tau);
     EXPECT_EQ(supervisor.state(), state::kStopping);
   }
-  // STOPPING torque: g + M a + C qd with a = -clamp(50 * 0.5, 10) = -10 on joint 0.
+  // STOPPING torque: g + M a + C qd with a = -clamp(50 * 0.5, 10) = -10 on joint 0, minus the observer's
+  // estimate of what the model does not explain (here: a joint that moves at 0.5 rad/s without changing q).
   rmc::dynamics::Data data(model);
-  const Eigen::VectorXd expected = rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-10.0, 0.0));
+  const Eigen::VectorXd expected =
+      rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-10.0, 0.0)) - supervisor.externalTorque();
+  EXPECT_GT(supervisor.externalTorque().norm(), 0.0);
   EXPECT_LT((tau - expected).norm(), 1e-12);
   qd.setZero();
   supervisor.cycle(5e-3, 5, q, qd, nullptr, tau);

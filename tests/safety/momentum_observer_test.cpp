@@ -124,6 +124,39 @@ TEST(MomentumObserver, PayloadAppearsInTheResidualUnlessTheParametersIncludeIt) 
   EXPECT_LT(exact, 1e-3);
 }
 
+// Where the scheme adapts, the observer uses the current estimate phi_hat (estimate_{k-1} at step k, as the
+// control law): the residual of the unknown payload shrinks as phi_hat learns it.
+TEST(MomentumObserver, AdaptiveEstimateShrinksThePayloadResidual) {
+  for (const char* name : {"panda_pick_and_place", "panda_adaptive_slotine_li", "panda_adaptive_passivity"}) {
+    const rmc::sim::Scenario s = loadScenario(name);
+    const rmc::sim::RunRecord record = rmc::sim::runScenario(s);
+    ASSERT_EQ(record.phi_hat.front().size(), 70) << name;
+    MomentumObserver observer(s.controller_model, Eigen::VectorXd::Constant(7, 100.0));
+    Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(7);
+    Eigen::VectorXd worst_nominal = Eigen::VectorXd::Zero(7), worst_adaptive = worst_nominal;
+    const std::vector<Eigen::VectorXd> nominal = residuals(record, s.controller_model, 100.0);
+    double late_nominal = 0.0, late_adaptive = 0.0;
+    for (std::size_t k = 0; k < record.size(); ++k) {
+      if (k > 0) {
+        ASSERT_TRUE(observer.setParameters(record.phi_hat[k - 1]));
+      }
+      const Eigen::VectorXd& r = observer.update(record.q[k], record.qd[k], tau_previous, k ? 1e-3 : 0.0);
+      tau_previous = record.tau[k];
+      if (k < 50) continue;
+      worst_adaptive = worst_adaptive.cwiseMax(r.cwiseAbs());
+      worst_nominal = worst_nominal.cwiseMax(nominal[k].cwiseAbs());
+      if (record.t[k] > record.t.back() - 1.0) {
+        late_adaptive = std::max(late_adaptive, r.cwiseAbs().maxCoeff());
+        late_nominal = std::max(late_nominal, nominal[k].cwiseAbs().maxCoeff());
+      }
+    }
+    std::cout << name << ": max |r_i| per joint, nominal model [" << worst_nominal.transpose()
+              << "] N m, phi_hat [" << worst_adaptive.transpose() << "] N m; last second " << late_nominal
+              << " vs " << late_adaptive << " N m\n";
+    EXPECT_LT(late_adaptive, late_nominal) << name;
+  }
+}
+
 TEST(MomentumObserver, AParameterChangeIsNotAMomentumChange) {
   const rmc::sim::Scenario s = loadScenario("panda_pick_and_place", {"duration_s=2"});
   const rmc::sim::RunRecord record = rmc::sim::runScenario(s);

@@ -11,6 +11,7 @@
 #include "rmc/dynamics/crba.hpp"
 #include "rmc/dynamics/gravity.hpp"
 #include "rmc/dynamics/rnea.hpp"
+#include "rmc/safety/black_box.hpp"
 #include "rmc/transport/messages.hpp"
 
 namespace rmc::safety {
@@ -24,6 +25,8 @@ constexpr double kNotApplicable = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Commands this close to the limit are accepted (a controller clamping to the same limit may round up).
 constexpr double kEffortRelativeSlack = 1e-9;
+constexpr double kDefaultCollisionThreshold = 20.0;  // [N m]
+constexpr double kDefaultObserverGain = 100.0;       // [1/s]
 
 [[noreturn]] void invalidField(const std::string& field, const std::string& problem) {
   throw std::invalid_argument("bridge.supervisor." + field + ": " + problem);
@@ -41,16 +44,28 @@ void requireNonNegative(double value, const char* field) {
   }
 }
 
-// A per-joint vector: empty -> `fallback`, otherwise exactly dof finite values > 0.
-Eigen::VectorXd perJointPositive(const Eigen::VectorXd& given, const Eigen::VectorXd& fallback, const char* field) {
+// A per-joint vector: empty -> `fallback`, otherwise exactly dof values, each finite and > 0 (>= 0 with
+// `allow_zero`), or +inf with `allow_infinity`. Errors name the joint.
+Eigen::VectorXd perJoint(const Eigen::VectorXd& given,
+                         const Eigen::VectorXd& fallback,
+                         const char* field,
+                         const rmc::dynamics::Model& model,
+                         bool allow_zero = false,
+                         bool allow_infinity = false) {
   if (given.size() == 0) return fallback;
   if (given.size() != fallback.size()) {
-    invalidField(field, "expected " + std::to_string(fallback.size()) + " values, got " + std::to_string(given.size()));
+    invalidField(field, "expected " + std::to_string(fallback.size()) + " values, got " +
+                            std::to_string(given.size()));
   }
   for (Eigen::Index i = 0; i < given.size(); ++i) {
-    if (!(std::isfinite(given[i]) && given[i] > 0.0)) {
-      invalidField(field, "element " + std::to_string(i) + ": expected a finite number > 0, got " +
-                              std::to_string(given[i]));
+    const double v = given[i];
+    const bool ok =
+        (std::isfinite(v) && (allow_zero ? v >= 0.0 : v > 0.0)) || (allow_infinity && v == kInfinity);
+    if (!ok) {
+      invalidField(field, "element " + std::to_string(i) + " (joint " +
+                              model.joint_names[static_cast<std::size_t>(i)] +
+                              "): expected a finite number " + (allow_zero ? ">= 0" : "> 0") + ", got " +
+                              std::to_string(v));
     }
   }
   return given;
@@ -62,35 +77,82 @@ bool allFinite(const Eigen::VectorXd& v) {
   return true;
 }
 
+Eigen::VectorXd observerGain(const SupervisorConfig& c, const rmc::dynamics::Model& model) {
+  return perJoint(c.observer_gain, Eigen::VectorXd::Constant(model.dof(), kDefaultObserverGain),
+                  "observer_gain", model);
+}
+
 }  // namespace
 
+SupervisorConfig bridgeSupervisorDefaults(double period_s, bool lockstep) {
+  SupervisorConfig c;
+  // A controlled stop after 20 periods without a valid command (20 ms at 1 kHz): one late sample on a shared,
+  // non-real-time machine must not stop the robot (libfranka likewise tolerates a few lost packets).
+  c.command_timeout_s = 20.0 * period_s;
+  c.lockstep = lockstep;
+  // Joints whose URDF has no effort limit (effort="0", e.g. planar2, puma560): the supervisor still needs
+  // one.
+  c.fallback_effort = 1000.0;
+  // Real time: torque changes are rate limited (5 N m per 1 ms step), so that HOLD -> ACTIVE, a controller
+  // restart or a failover never jumps the torque. Lockstep: off (the run must equal `rmc sim`).
+  c.max_torque_rate = lockstep ? 0.0 : 5000.0;
+  return c;
+}
+
 SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, SupervisorConfig config)
-    : model_(model), data_(model), config_(std::move(config)) {
+    : model_(model),
+      data_(model),
+      config_(std::move(config)),
+      observer_(model, observerGain(config_, model)) {
   const int n = model_.dof();
   if (n <= 0) throw std::invalid_argument("bridge.supervisor: the model has no movable joint");
   requirePositive(config_.fallback_effort, "fallback_effort");
   requireNonNegative(config_.max_torque_rate, "max_torque_rate");
   requirePositive(config_.stop_gain, "stop_gain");
   requirePositive(config_.stop_velocity_tolerance, "stop_velocity_tolerance");
+  requirePositive(config_.stop_hold_velocity, "stop_hold_velocity");
   requireNonNegative(config_.hold_kp, "hold_kp");
   requireNonNegative(config_.hold_kd, "hold_kd");
   requirePositive(config_.command_timeout_s, "command_timeout_s");
   requireNonNegative(config_.position_limit_margin, "position_limit_margin");
   requirePositive(config_.velocity_limit_factor, "velocity_limit_factor");
+  if (config_.collision_lookback_steps < 1 || config_.collision_lookback_steps > 100000) {
+    invalidField("collision_lookback_steps",
+                 "expected 1 .. 100000 cycles, got " + std::to_string(config_.collision_lookback_steps));
+  }
 
   Eigen::VectorXd model_effort(n);
   for (int i = 0; i < n; ++i) {
     const auto& limits = model_.limits[static_cast<std::size_t>(i)];
     model_effort[i] = limits.effortKnown() ? limits.effort : config_.fallback_effort;
   }
-  effort_ = perJointPositive(config_.effort_limits, model_effort, "effort_limits");
-  stop_deceleration_ = perJointPositive(config_.stop_deceleration, Eigen::VectorXd::Constant(n, 10.0),
-                                        "stop_deceleration");
+  effort_ = perJoint(config_.effort_limits, model_effort, "effort_limits", model_);
+  stop_deceleration_ =
+      perJoint(config_.stop_deceleration, Eigen::VectorXd::Constant(n, 10.0), "stop_deceleration", model_);
+  collision_threshold_ =
+      perJoint(config_.collision_threshold, Eigen::VectorXd::Constant(n, kDefaultCollisionThreshold),
+               "collision_threshold", model_);
+  if (!config_.collision_detection) collision_threshold_.setConstant(kInfinity);
+  max_tracking_error_ = perJoint(config_.max_tracking_error, Eigen::VectorXd::Constant(n, kInfinity),
+                                 "max_tracking_error", model_, false, true);
+  const Eigen::VectorXd margin =
+      perJoint(config_.limit_margin, Eigen::VectorXd::Zero(n), "limit_margin", model_, true);
+  const Eigen::VectorXd none_lower = Eigen::VectorXd::Constant(n, -kInfinity);
+  const Eigen::VectorXd none_upper = Eigen::VectorXd::Constant(n, kInfinity);
+  for (const auto* soft : {&config_.soft_lower_limits, &config_.soft_upper_limits}) {
+    if (soft->size() != 0 && soft->size() != n) {
+      invalidField(soft == &config_.soft_lower_limits ? "soft_lower_limits" : "soft_upper_limits",
+                   "expected " + std::to_string(n) + " values, got " + std::to_string(soft->size()));
+    }
+  }
 
-  // Limits as checked in cycle(): +-infinity where a joint has none (or the check is off), so the test is one compare.
-  position_lower_ = Eigen::VectorXd::Constant(n, -kInfinity);
-  position_upper_ = Eigen::VectorXd::Constant(n, kInfinity);
-  velocity_limit_ = Eigen::VectorXd::Constant(n, kInfinity);
+  // Limits as checked in cycle(): +-infinity where a joint has none (or the check is off), so the test is one
+  // compare.
+  position_lower_ = none_lower;
+  position_upper_ = none_upper;
+  velocity_limit_ = none_upper;
+  window_lower_ = none_lower;
+  window_upper_ = none_upper;
   for (int i = 0; i < n; ++i) {
     const auto& limits = model_.limits[static_cast<std::size_t>(i)];
     if (config_.check_position_limits && limits.hasPositionLimits()) {
@@ -100,6 +162,18 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
     if (config_.check_velocity_limits && limits.velocityKnown()) {
       velocity_limit_[i] = config_.velocity_limit_factor * limits.velocity;
     }
+    // The window: URDF limits intersected with the soft limits, shrunk by the margin (never inverted).
+    double lower = limits.hasPositionLimits() ? limits.lower : -kInfinity;
+    double upper = limits.hasPositionLimits() ? limits.upper : kInfinity;
+    if (config_.soft_lower_limits.size() == n && std::isfinite(config_.soft_lower_limits[i]))
+      lower = std::max(lower, config_.soft_lower_limits[i]);
+    if (config_.soft_upper_limits.size() == n && std::isfinite(config_.soft_upper_limits[i]))
+      upper = std::min(upper, config_.soft_upper_limits[i]);
+    if (std::isfinite(lower)) lower += margin[i];
+    if (std::isfinite(upper)) upper -= margin[i];
+    if (lower > upper) lower = upper = 0.5 * (lower + upper);
+    window_lower_[i] = lower;
+    window_upper_[i] = upper;
   }
 
   // Every vector cycle() touches is sized here: the cycle itself never allocates.
@@ -110,6 +184,9 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
   last_command_ = Eigen::VectorXd::Zero(n);
   hold_stiffness_ = Eigen::VectorXd::Zero(n);
   hold_damping_ = Eigen::VectorXd::Zero(n);
+  frozen_compensation_ = Eigen::VectorXd::Zero(n);
+  speed_floor_ = Eigen::VectorXd::Zero(n);
+  residual_history_ = Eigen::MatrixXd::Zero(n, config_.collision_lookback_steps);
   enabled_ = config_.auto_enable;
   state_ = state::kInit;
 }
@@ -117,12 +194,14 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
 void SafetySupervisor::start(const Eigen::VectorXd& q, std::int64_t step) {
   if (state_ != state::kInit) return;
   if (q.size() != model_.dof() || !allFinite(q)) {
-    transition(state::kFault, reason::kDriverError, step, -1, kNotApplicable, kNotApplicable,
-               "start: the measured position is not finite or has the wrong size");
+    protectiveStop(reason::kDriverError, step, -1, kNotApplicable, kNotApplicable,
+                   "start: the measured position is not finite or has the wrong size", true);
     return;
   }
   captureHold(q);
-  transition(state::kHold, reason::kStartup, step, -1, kNotApplicable, kNotApplicable, "started: holding position");
+  observer_.reset();
+  transition(state::kHold, reason::kStartup, step, -1, kNotApplicable, kNotApplicable,
+             "started: holding position");
 }
 
 CommandCheck SafetySupervisor::checkCommand(const double* tau, std::size_t size) const {
@@ -157,62 +236,151 @@ CommandCheck SafetySupervisor::checkCommand(const double* tau, std::size_t size)
   return check;
 }
 
-void SafetySupervisor::cycle(double t, std::int64_t step, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
-                             const Eigen::VectorXd* command, Eigen::VectorXd& tau_out) {
+bool SafetySupervisor::clampSetpoint(Eigen::VectorXd& q_d,
+                                     Eigen::VectorXd& qd_d,
+                                     Eigen::VectorXd& qdd_d) const {
   const int n = model_.dof();
-  if (tau_out.size() != n) tau_out.resize(n);   // the bridge sizes it once; this is for careless callers
+  if (!config_.clamp_setpoints || q_d.size() != n || qd_d.size() != n || qdd_d.size() != n) return false;
+  bool changed = false;
+  for (int i = 0; i < n; ++i) {
+    // Comparisons false for NaN: a non-finite setpoint is left to the controller's own checks.
+    if (q_d[i] < window_lower_[i] || q_d[i] > window_upper_[i]) {
+      q_d[i] = q_d[i] < window_lower_[i] ? window_lower_[i] : window_upper_[i];
+      qd_d[i] = 0.0;
+      qdd_d[i] = 0.0;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
+void SafetySupervisor::cycle(double t,
+                             std::int64_t step,
+                             const Eigen::VectorXd& q,
+                             const Eigen::VectorXd& qd,
+                             const Eigen::VectorXd* command,
+                             Eigen::VectorXd& tau_out) {
+  SupervisorInput input;
+  input.t = t;
+  input.step = step;
+  input.q = &q;
+  input.qd = &qd;
+  input.command = command;
+  cycle(input, tau_out);
+}
+
+void SafetySupervisor::updateObserver(const SupervisorInput& in) {
+  if (in.phi_hat) observer_.setParameters(*in.phi_hat);  // a wrong size or non-finite estimate is ignored
+  const Eigen::VectorXd& applied =
+      in.tau_measured && in.tau_measured->size() == model_.dof() ? *in.tau_measured : tau_previous_;
+  const double dt = in.t - last_observer_t_;
+  observer_.update(*in.q, *in.qd, applied, dt);
+  last_observer_t_ = in.t;
+  // The estimates of the last cycles: after a collision, d is the one from before the contact.
+  residual_history_.col(history_next_) = observer_.residual();
+  history_next_ = (history_next_ + 1) % static_cast<int>(residual_history_.cols());
+  history_count_ = std::min(history_count_ + 1, static_cast<int>(residual_history_.cols()));
+}
+
+const Eigen::VectorXd& SafetySupervisor::compensation() const {
+  return compensation_frozen_ ? frozen_compensation_ : observer_.residual();
+}
+
+void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out) {
+  const int n = model_.dof();
+  if (tau_out.size() != n) tau_out.resize(n);  // the bridge sizes it once; this is for careless callers
   clamped_ = false;
+  const Eigen::VectorXd* command = in.command;
 
   // A measurement we cannot trust: nothing model-based can be computed from it.
-  if (q.size() != n || qd.size() != n || !allFinite(q) || !allFinite(qd)) {
+  if (!in.q || !in.qd || in.q->size() != n || in.qd->size() != n || !allFinite(*in.q) || !allFinite(*in.qd)) {
     if (state_ != state::kFault) {
-      transition(state::kFault, reason::kDriverError, step, -1, kNotApplicable, kNotApplicable,
-                 "measurement not finite or of the wrong size: zero torque");
+      protectiveStop(reason::kDriverError, in.step, -1, kNotApplicable, kNotApplicable,
+                     "measurement not finite or of the wrong size: zero torque", true);
     }
-    outputZero(t, tau_out);
+    observer_.reset();
+    outputZero(in.t, tau_out);
+    recordBlackBox(in, tau_out);
     return;
   }
+  const Eigen::VectorXd& q = *in.q;
+  const Eigen::VectorXd& qd = *in.qd;
+  if (state_ != state::kInit) updateObserver(in);
 
   // cycle() is given checked commands; a wrong size or non-finite value here is still refused, not clamped.
   if (command) {
     const CommandCheck check = checkCommand(command->data(), static_cast<std::size_t>(command->size()));
     if (check.reason == reason::kCommandNonFinite || (check.reason != reason::kNone && check.joint < 0)) {
-      reject(check, step);
+      reject(check, in.step);
       command = nullptr;
     }
   }
 
   if (state_ == state::kInit || state_ == state::kFault) {
-    outputZero(t, tau_out);
+    outputZero(in.t, tau_out);
+    recordBlackBox(in, tau_out);
     return;
   }
 
-  if (state_ == state::kActive && command == nullptr && t - last_command_t_ > config_.command_timeout_s) {
+  if (state_ == state::kActive && command == nullptr && in.t - last_command_t_ > config_.command_timeout_s) {
     char detail[128];
-    std::snprintf(detail, sizeof detail, "no command for %.6g s (timeout %.6g s)", t - last_command_t_,
+    std::snprintf(detail, sizeof detail, "no command for %.6g s (timeout %.6g s)", in.t - last_command_t_,
                   config_.command_timeout_s);
-    transition(state::kStopping, reason::kCommandDeadlineMissed, step, -1, t - last_command_t_,
-               config_.command_timeout_s, detail);
+    protectiveStop(reason::kCommandDeadlineMissed, in.step, -1, in.t - last_command_t_,
+                   config_.command_timeout_s, detail, false);
   }
 
   if (state_ == state::kStopping) {
     if (!stopping_timed_) {
       // The stop has a time budget: the deceleration time plus 5 time constants of the final exponential
-      // approach. An unmodelled load (a payload the bridge's model does not know) makes the velocity servo
-      // settle at a small non-zero velocity instead of 0; HOLD's position loop then takes over.
+      // approach (stopTimeBound). Speeds are watched from here on: none may grow.
       stopping_timed_ = true;
-      stopping_start_t_ = t;
+      speed_warned_ = false;
+      stopping_start_t_ = in.t;
       stopping_budget_s_ = stopTimeBound(qd) - config_.command_timeout_s;
+      speed_floor_ = qd.cwiseAbs();
     }
-    bool stopped = true;
-    for (int i = 0; i < n && stopped; ++i) stopped = std::abs(qd[i]) <= config_.stop_velocity_tolerance;
-    const bool budget_spent = t - stopping_start_t_ >= stopping_budget_s_;
-    if (stopped || budget_spent) {
+    int faster = -1;
+    for (int i = 0; i < n; ++i) {
+      const double speed = std::abs(qd[i]);
+      if (speed > speed_floor_[i] + config_.stop_velocity_tolerance && faster < 0) faster = i;
+      speed_floor_[i] = std::min(speed_floor_[i], speed);
+    }
+    if (faster >= 0 && !speed_warned_) {
+      speed_warned_ = true;
+      ++speed_increases_;
+      char detail[192];
+      std::snprintf(detail, sizeof detail,
+                    "controlled stop: joint %d (%s) sped up to %.4g rad/s (slowest so far %.4g)", faster,
+                    model_.joint_names[static_cast<std::size_t>(faster)].c_str(), std::abs(qd[faster]),
+                    speed_floor_[faster]);
+      transition(state_, stop_reason_, in.step, faster, std::abs(qd[faster]), speed_floor_[faster], detail);
+    }
+    double fastest = 0.0;
+    int fastest_joint = 0;
+    for (int i = 0; i < n; ++i) {
+      if (std::abs(qd[i]) > fastest) fastest = std::abs(qd[i]), fastest_joint = i;
+    }
+    const bool stopped = fastest <= config_.stop_velocity_tolerance;
+    const bool budget_spent = in.t - stopping_start_t_ >= stopping_budget_s_;
+    if (stopped || (budget_spent && fastest <= config_.stop_hold_velocity)) {
       captureHold(q);
-      hold_entered_after_stop_t_ = t;
-      transition(state::kHold, reason::kStopComplete, step, -1, qd.cwiseAbs().maxCoeff(),
-                 config_.stop_velocity_tolerance,
-                 stopped ? "stopped: holding position" : "stop time budget spent: holding position");
+      hold_entered_after_stop_t_ = in.t;
+      transition(
+          state::kHold, reason::kStopComplete, in.step, -1, fastest, config_.stop_velocity_tolerance,
+          stopped ? "stopped: holding position" : "stop time budget spent, nearly at rest: holding position");
+    } else if (budget_spent) {
+      // The controlled stop failed to bring the robot to rest in its budget: a category-0 stop (zero torque,
+      // brakes on a real robot) instead of holding a moving robot.
+      char detail[192];
+      std::snprintf(
+          detail, sizeof detail,
+          "controlled stop not at rest after its budget of %.4g s: joint %d (%s) at %.4g rad/s (> %.4g)",
+          stopping_budget_s_, fastest_joint,
+          model_.joint_names[static_cast<std::size_t>(fastest_joint)].c_str(), fastest,
+          config_.stop_hold_velocity);
+      protectiveStop(reason::kStopTimeout, in.step, fastest_joint, fastest, config_.stop_hold_velocity,
+                     detail, true);
     }
   }
   if (state_ != state::kStopping) stopping_timed_ = false;
@@ -221,11 +389,13 @@ void SafetySupervisor::cycle(double t, std::int64_t step, const Eigen::VectorXd&
     if (hold_capture_pending_) captureHold(q);
     // After a controlled stop, commands re-activate only after reactivate_delay_s in HOLD: the trajectory
     // generator and the controller first see the robot at rest (their setpoints and states restart there).
-    const bool settled = config_.lockstep || hold_entered_after_stop_t_ < 0.0 ||
-                         t - hold_entered_after_stop_t_ >= config_.reactivate_delay_s;
+    const bool settled =
+        hold_entered_after_stop_t_ < 0.0 || in.t - hold_entered_after_stop_t_ >= config_.reactivate_delay_s;
     if (command && enabled_ && settled) {
       hold_entered_after_stop_t_ = -1.0;
-      transition(state::kActive, reason::kCommandsArrived, step, -1, kNotApplicable, kNotApplicable,
+      compensation_frozen_ = false;
+      stop_reason_ = reason::kNone;
+      transition(state::kActive, reason::kCommandsArrived, in.step, -1, kNotApplicable, kNotApplicable,
                  config_.lockstep ? "commands arrived (lockstep)" : "commands arrived");
     }
   }
@@ -233,60 +403,122 @@ void SafetySupervisor::cycle(double t, std::int64_t step, const Eigen::VectorXd&
   if (state_ == state::kActive) {
     if (command) {
       last_command_ = *command;
-      last_command_t_ = t;
+      last_command_t_ = in.t;
     }
-    checkLimits(step, q, qd);   // may leave ACTIVE for STOPPING
+    checkActive(in);  // may leave ACTIVE for STOPPING
   }
 
+  const Eigen::VectorXd& d = compensation();
   switch (state_) {
     case state::kActive:
-      tau_out = last_command_;   // zero-order hold between commands, up to the timeout
+      tau_out = last_command_;  // zero-order hold between commands, up to the timeout
       break;
     case state::kStopping: {
-      // a_i = -clamp(stop_gain qd_i, +-stop_deceleration_i), made by inverse dynamics on the bridge's model.
-      // rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q): the velocity-product term is included so the joints
-      // decelerate at a (on the model) rather than at a plus whatever Coriolis forces add.
+      // a_i = -clamp(stop_gain qd_i, +-stop_deceleration_i) by inverse dynamics on the bridge's model,
+      // rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q), minus d: what the model does not explain (an unknown
+      // payload pulling the joints, friction) is compensated, so the joints decelerate at a whatever the
+      // payload.
       for (int i = 0; i < n; ++i) {
-        acceleration_[i] = -std::clamp(config_.stop_gain * qd[i], -stop_deceleration_[i], stop_deceleration_[i]);
+        acceleration_[i] =
+            -std::clamp(config_.stop_gain * qd[i], -stop_deceleration_[i], stop_deceleration_[i]);
       }
       tau_out = rmc::dynamics::rnea(model_, data_, q, qd, acceleration_);
+      tau_out -= d;
       break;
     }
     case state::kHold: {
       gravity_ = rmc::dynamics::computeGravity(model_, data_, q);
       for (int i = 0; i < n; ++i) {
-        tau_out[i] = gravity_[i] + hold_stiffness_[i] * (q_hold_[i] - q[i]) - hold_damping_[i] * qd[i];
+        tau_out[i] = gravity_[i] + hold_stiffness_[i] * (q_hold_[i] - q[i]) - hold_damping_[i] * qd[i] - d[i];
       }
       break;
     }
     default:
-      outputZero(t, tau_out);
+      outputZero(in.t, tau_out);
+      recordBlackBox(in, tau_out);
       return;
   }
-  envelope(t, tau_out);
+  envelope(in.t, tau_out);
+  recordBlackBox(in, tau_out);
 }
 
-void SafetySupervisor::checkLimits(std::int64_t step, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+void SafetySupervisor::checkActive(const SupervisorInput& in) {
   const int n = model_.dof();
+  const Eigen::VectorXd& q = *in.q;
+  const Eigen::VectorXd& qd = *in.qd;
+  char detail[200];
   for (int i = 0; i < n; ++i) {
     if (q[i] < position_lower_[i] || q[i] > position_upper_[i]) {
       const double limit = q[i] < position_lower_[i] ? position_lower_[i] : position_upper_[i];
-      char detail[160];
       std::snprintf(detail, sizeof detail, "joint %d (%s): position %.6g beyond limit %.6g", i,
                     model_.joint_names[static_cast<std::size_t>(i)].c_str(), q[i], limit);
-      enabled_ = false;   // a limit trip ends the run: re-activation needs an enable request
-      transition(state::kStopping, reason::kPositionLimit, step, i, q[i], limit, detail);
+      protectiveStop(reason::kPositionLimit, in.step, i, q[i], limit, detail, true);  // needs an enable
       return;
+    }
+  }
+  if (config_.braking_distance_check) {
+    // Where the joint would come to rest if the stop began now: one more period at qd (the command is applied
+    // a period after the measurement at the latest), the constant deceleration qd|qd| / (2 a), and the
+    // exponential tail of a = -stop_gain qd below a / stop_gain, a / (2 stop_gain^2) further.
+    const double period = have_previous_ ? std::max(in.t - last_cycle_t_, 0.0) : 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (qd[i] == 0.0) continue;
+      const double a = stop_deceleration_[i];
+      const double direction = qd[i] > 0.0 ? 1.0 : -1.0;
+      const double rest = q[i] + qd[i] * period + qd[i] * std::abs(qd[i]) / (2.0 * a) +
+                          direction * a / (2.0 * config_.stop_gain * config_.stop_gain);
+      const double limit = direction > 0.0 ? window_upper_[i] : window_lower_[i];
+      if (direction > 0.0 ? rest > limit : rest < limit) {
+        std::snprintf(
+            detail, sizeof detail,
+            "joint %d (%s): braking distance: at %.6g rad/s from %.6g it would stop at %.6g, beyond %.6g "
+            "(limit - margin)",
+            i, model_.joint_names[static_cast<std::size_t>(i)].c_str(), qd[i], q[i], rest, limit);
+        protectiveStop(reason::kPositionLimit, in.step, i, rest, limit, detail, true);
+        return;
+      }
     }
   }
   for (int i = 0; i < n; ++i) {
     if (std::abs(qd[i]) > velocity_limit_[i]) {
-      char detail[160];
       std::snprintf(detail, sizeof detail, "joint %d (%s): velocity %.6g beyond limit %.6g", i,
                     model_.joint_names[static_cast<std::size_t>(i)].c_str(), qd[i], velocity_limit_[i]);
-      enabled_ = false;
-      transition(state::kStopping, reason::kVelocityLimit, step, i, qd[i], velocity_limit_[i], detail);
+      protectiveStop(reason::kVelocityLimit, in.step, i, qd[i], velocity_limit_[i], detail, true);
       return;
+    }
+  }
+  if (config_.collision_detection && observer_.running()) {
+    const Eigen::VectorXd& r = observer_.residual();
+    int worst = -1;
+    double worst_ratio = 1.0;
+    for (int i = 0; i < n; ++i) {
+      const double ratio = std::abs(r[i]) / collision_threshold_[i];
+      if (ratio > worst_ratio) worst_ratio = ratio, worst = i;
+    }
+    if (worst >= 0) {
+      std::snprintf(
+          detail, sizeof detail,
+          "collision: joint %d (%s): estimated external torque %.4g N m beyond the threshold %.4g N m", worst,
+          model_.joint_names[static_cast<std::size_t>(worst)].c_str(), r[worst], collision_threshold_[worst]);
+      // d from before the contact: the stop compensates the model error, not the collision.
+      const int lookback = std::min(history_count_, static_cast<int>(residual_history_.cols()));
+      const int cols = static_cast<int>(residual_history_.cols());
+      frozen_compensation_ = residual_history_.col(((history_next_ - lookback) % cols + cols) % cols);
+      compensation_frozen_ = true;
+      protectiveStop(reason::kCollision, in.step, worst, r[worst], collision_threshold_[worst], detail, true);
+      return;
+    }
+  }
+  if (in.q_d && in.q_d->size() == n) {
+    for (int i = 0; i < n; ++i) {
+      const double error = (*in.q_d)[i] - q[i];
+      if (std::abs(error) >
+          max_tracking_error_[i]) {  // false for NaN: a bad setpoint is not a tracking error
+        std::snprintf(detail, sizeof detail, "joint %d (%s): tracking error %.6g rad beyond %.6g", i,
+                      model_.joint_names[static_cast<std::size_t>(i)].c_str(), error, max_tracking_error_[i]);
+        protectiveStop(reason::kTrackingError, in.step, i, error, max_tracking_error_[i], detail, true);
+        return;
+      }
     }
   }
 }
@@ -323,7 +555,8 @@ void SafetySupervisor::envelope(double t, Eigen::VectorXd& tau) {
   if (config_.max_torque_rate > 0.0 && !config_.lockstep && have_previous_) {
     const double elapsed = t - last_cycle_t_;
     // A clock that stands still or runs backwards allows no change at all.
-    const double max_change = std::isfinite(elapsed) && elapsed > 0.0 ? config_.max_torque_rate * elapsed : 0.0;
+    const double max_change =
+        std::isfinite(elapsed) && elapsed > 0.0 ? config_.max_torque_rate * elapsed : 0.0;
     for (Eigen::Index i = 0; i < n; ++i) {
       const double change = tau[i] - tau_previous_[i];
       if (change > max_change) tau[i] = tau_previous_[i] + max_change, clamped_ = true;
@@ -335,32 +568,70 @@ void SafetySupervisor::envelope(double t, Eigen::VectorXd& tau) {
   last_cycle_t_ = t;
 }
 
+void SafetySupervisor::recordBlackBox(const SupervisorInput& in, const Eigen::VectorXd& tau_out) {
+  if (!black_box_) return;
+  BlackBoxSample s;
+  s.t = in.t;
+  s.step = in.step;
+  s.state = state_;
+  s.reason = stop_reason_;
+  s.q = in.q;
+  s.qd = in.qd;
+  s.q_d = in.q_d;
+  s.command = in.command;
+  s.tau = &tau_out;
+  s.tau_measured = in.tau_measured;
+  s.tau_ext = &observer_.residual();
+  black_box_->record(s);
+}
+
+void SafetySupervisor::protectiveStop(std::uint16_t why,
+                                      std::int64_t step,
+                                      int joint,
+                                      double value,
+                                      double limit,
+                                      const char* detail,
+                                      bool disable) {
+  if (disable) enabled_ = false;  // needs an enable request to resume, even with auto_enable
+  const bool fault = why == reason::kDriverError || why == reason::kEstop || why == reason::kStopTimeout;
+  const std::uint8_t to = fault ? state::kFault : (state_ == state::kActive ? state::kStopping : state_);
+  if (to != state_) stop_reason_ = why;
+  char text[256];
+  const char* shown = detail ? detail : "";
+  char path[200];
+  if (to != state_ && black_box_ && black_box_->trigger(step, why, path, sizeof path)) {
+    std::snprintf(text, sizeof text, "%s; black box: %s", shown, path);
+    shown = text;
+  }
+  transition(to, why, step, joint, value, limit, shown);
+}
+
 void SafetySupervisor::reject(const CommandCheck& check, std::int64_t step) {
   char detail[192];
   if (check.joint < 0) {
-    std::snprintf(detail, sizeof detail, "command rejected: %.0f values, expected %.0f", check.value, check.limit);
+    std::snprintf(detail, sizeof detail, "command rejected: %.0f values, expected %.0f", check.value,
+                  check.limit);
   } else {
-    std::snprintf(detail, sizeof detail, "command rejected: joint %d (%s) %s %.6g (limit +-%.6g)", check.joint,
-                  model_.joint_names[static_cast<std::size_t>(check.joint)].c_str(),
+    std::snprintf(detail, sizeof detail, "command rejected: joint %d (%s) %s %.6g (limit +-%.6g)",
+                  check.joint, model_.joint_names[static_cast<std::size_t>(check.joint)].c_str(),
                   check.reason == reason::kCommandNonFinite ? "non-finite" : "out of range", check.value,
                   check.limit);
   }
   const std::uint16_t why = check.reason == reason::kNone ? reason::kCommandOutOfRange : check.reason;
   // From ACTIVE the controller is no longer trusted: controlled stop. Otherwise a warning (same state).
-  transition(state_ == state::kActive ? state::kStopping : state_, why, step, check.joint, check.value, check.limit,
-             detail);
+  protectiveStop(why, step, check.joint, check.value, check.limit, detail, false);
 }
 
 void SafetySupervisor::livelinessLost(std::int64_t step) {
   if (state_ != state::kActive) return;
-  transition(state::kStopping, reason::kControllerLivelinessLost, step, -1, kNotApplicable, kNotApplicable,
-             "controller liveliness lost");
+  protectiveStop(reason::kControllerLivelinessLost, step, -1, kNotApplicable, kNotApplicable,
+                 "controller liveliness lost", false);
 }
 
 void SafetySupervisor::commandDeadlineMissed(std::int64_t step) {
   if (state_ != state::kActive) return;
-  transition(state::kStopping, reason::kCommandDeadlineMissed, step, -1, kNotApplicable, kNotApplicable,
-             "command deadline missed");
+  protectiveStop(reason::kCommandDeadlineMissed, step, -1, kNotApplicable, kNotApplicable,
+                 "command deadline missed", false);
 }
 
 void SafetySupervisor::driverError(std::int64_t step, const char* what) {
@@ -368,31 +639,36 @@ void SafetySupervisor::driverError(std::int64_t step, const char* what) {
   if (state_ == state::kFault) return;
   char detail[256];
   std::snprintf(detail, sizeof detail, "driver error: %s", what ? what : "(no message)");
-  transition(state::kFault, reason::kDriverError, step, -1, kNotApplicable, kNotApplicable, detail);
+  protectiveStop(reason::kDriverError, step, -1, kNotApplicable, kNotApplicable, detail, true);
 }
 
 void SafetySupervisor::requestStop(std::int64_t step) {
-  enabled_ = false;   // an operator stop holds until an explicit enable, even with auto_enable
   if (state_ == state::kActive) {
-    transition(state::kStopping, reason::kOperatorRequest, step, -1, kNotApplicable, kNotApplicable,
-               "operator stop request");
+    protectiveStop(reason::kOperatorRequest, step, -1, kNotApplicable, kNotApplicable,
+                   "operator stop request", true);
   } else if (state_ == state::kHold || state_ == state::kStopping) {
+    enabled_ = false;  // an operator stop holds until an explicit enable, even with auto_enable
+    stop_reason_ = reason::kOperatorRequest;
     transition(state_, reason::kOperatorRequest, step, -1, kNotApplicable, kNotApplicable,
                "operator stop request: disabled until enable");
+  } else {
+    enabled_ = false;
   }
 }
 
 void SafetySupervisor::requestEstop(std::int64_t step) {
   enabled_ = false;
   if (state_ == state::kFault) return;
-  transition(state::kFault, reason::kEstop, step, -1, kNotApplicable, kNotApplicable, "e-stop request: zero torque");
+  protectiveStop(reason::kEstop, step, -1, kNotApplicable, kNotApplicable, "e-stop request: zero torque",
+                 true);
 }
 
 void SafetySupervisor::requestReset(std::int64_t step) {
   if (state_ != state::kFault) return;
-  enabled_ = false;   // a reset acknowledges the fault; resuming is a separate, explicit enable
+  enabled_ = false;  // a reset acknowledges the fault; resuming is a separate, explicit enable
   // The robot may have moved under zero torque: hold where the next measurement finds it.
   hold_capture_pending_ = true;
+  compensation_frozen_ = false;
   transition(state::kHold, reason::kReset, step, -1, kNotApplicable, kNotApplicable,
              "reset: holding position (enable to resume)");
 }
@@ -401,9 +677,14 @@ void SafetySupervisor::requestEnable(std::int64_t /*step*/) {
   enabled_ = true;
 }
 
-void SafetySupervisor::transition(std::uint8_t to, std::uint16_t why, std::int64_t step, int joint, double value,
-                                  double limit, const char* detail) {
-  if (event_count_ == events_.size()) {   // full: drop the oldest
+void SafetySupervisor::transition(std::uint8_t to,
+                                  std::uint16_t why,
+                                  std::int64_t step,
+                                  int joint,
+                                  double value,
+                                  double limit,
+                                  const char* detail) {
+  if (event_count_ == events_.size()) {  // full: drop the oldest
     event_head_ = (event_head_ + 1) % events_.size();
     --event_count_;
     ++dropped_events_;
@@ -437,6 +718,66 @@ double SafetySupervisor::stopTimeBound(const Eigen::VectorXd& qd) const {
   // + 5 / stop_gain: below stop_deceleration / stop_gain the velocity decays exponentially (time constant
   // 1 / stop_gain); STOPPING ends at this budget at the latest (see cycle()).
   return config_.command_timeout_s + longest + 5.0 / std::max(config_.stop_gain, 1e-9);
+}
+
+const char* stateName(std::uint8_t value) {
+  switch (value) {
+    case state::kInit:
+      return "INIT";
+    case state::kHold:
+      return "HOLD";
+    case state::kActive:
+      return "ACTIVE";
+    case state::kStopping:
+      return "STOPPING";
+    case state::kFault:
+      return "FAULT";
+  }
+  return "UNKNOWN";
+}
+
+const char* reasonName(std::uint16_t value) {
+  switch (value) {
+    case reason::kNone:
+      return "NONE";
+    case reason::kStartup:
+      return "STARTUP";
+    case reason::kCommandsArrived:
+      return "COMMANDS_ARRIVED";
+    case reason::kCommandDeadlineMissed:
+      return "COMMAND_DEADLINE_MISSED";
+    case reason::kControllerLivelinessLost:
+      return "CONTROLLER_LIVELINESS_LOST";
+    case reason::kCommandNonFinite:
+      return "COMMAND_NON_FINITE";
+    case reason::kCommandOutOfRange:
+      return "COMMAND_OUT_OF_RANGE";
+    case reason::kCommandStale:
+      return "COMMAND_STALE";
+    case reason::kPositionLimit:
+      return "POSITION_LIMIT";
+    case reason::kVelocityLimit:
+      return "VELOCITY_LIMIT";
+    case reason::kEstop:
+      return "ESTOP";
+    case reason::kDriverError:
+      return "DRIVER_ERROR";
+    case reason::kStopComplete:
+      return "STOP_COMPLETE";
+    case reason::kReset:
+      return "RESET";
+    case reason::kOperatorRequest:
+      return "OPERATOR_REQUEST";
+    case reason::kShutdown:
+      return "SHUTDOWN";
+    case reason::kCollision:
+      return "COLLISION";
+    case reason::kTrackingError:
+      return "TRACKING_ERROR";
+    case reason::kStopTimeout:
+      return "STOP_TIMEOUT";
+  }
+  return "UNKNOWN";
 }
 
 }  // namespace rmc::safety

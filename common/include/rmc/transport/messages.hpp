@@ -123,9 +123,10 @@ inline constexpr std::uint16_t kNone = 0, kStartup = 1, kCommandsArrived = 2, kC
                                kCommandStale = 7, kPositionLimit = 8, kVelocityLimit = 9, kEstop = 10,
                                kDriverError = 11, kStopComplete = 12, kReset = 13, kOperatorRequest = 14,
                                kShutdown = 15;
-// Added for issue 13 (collision detection, tracking-error limit); names in rmc::safety::reasonName until
-// messages.cpp and the IDL's REASON_* constants list them too.
-inline constexpr std::uint16_t kCollision = 16, kTrackingError = 17;
+// Added for issue 13 (collision, tracking-error limit, stop time monitoring); their names are in
+// rmc::safety::reasonName until messages.cpp and the IDL's REASON_* constants list them too. kStopTimeout: a
+// controlled stop that did not bring the robot to rest within its time budget (-> FAULT).
+inline constexpr std::uint16_t kCollision = 16, kTrackingError = 17, kStopTimeout = 18;
 const char* name(std::uint16_t reason);
 }  // namespace reason
 namespace request {

@@ -10,4 +10,5 @@ using rmc::safety::CommandCheck;
 using rmc::safety::SafetySupervisor;
 using rmc::safety::SupervisorConfig;
 using rmc::safety::SupervisorEvent;
+using rmc::safety::SupervisorInput;
 }  // namespace rmc::bridge
