@@ -1,7 +1,8 @@
-// `rmc sim SCENARIO.yaml [--set key=value ...] [--out run.csv]`: runs one scenario in a single process
-// (plant, control law and estimation law stepped as the distributed system steps them) and writes the run
-// record. `rmc sim --list-schemes [--robot URDF]`: the registered schemes and their gains as Markdown
-// (docs/sim.md).
+// `rmc sim SCENARIO.yaml [--set key=value ...] [--out run.csv] [--black-box-dir DIR]`: runs one scenario in a
+// single process (plant, control law and estimation law stepped as the distributed system steps them, the
+// bridge's safety supervisor between the control law and the plant) and writes the run record.
+// `rmc sim --list-schemes [--robot URDF]`: the registered schemes and their gains as Markdown (docs/sim.md);
+// `rmc sim --list-safety [--robot URDF]`: the keys of the scenario's `safety:` section.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -11,8 +12,11 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "rmc/transport/messages.hpp"
 #include "rmc/control/scheme.hpp"
 #include "rmc/dynamics/urdf_model_builder.hpp"
+#include "rmc/safety/black_box.hpp"
+#include "rmc/safety/safety_settings.hpp"
 #include "rmc/sim/run_record_csv.hpp"
 #include "rmc/sim/scenario.hpp"
 
@@ -27,7 +31,9 @@ struct SimOptions {
   std::vector<std::string> sets;
   std::string out;
   bool list_schemes = false;
+  bool list_safety = false;
   std::string robot;  // --list-schemes: evaluate model-dependent defaults on this robot
+  std::string black_box_dir;
 };
 
 std::string formatNumber(double v) {
@@ -122,6 +128,38 @@ int listSchemes(const SimOptions& o) {
   return 0;
 }
 
+int listSafety() {
+  std::cout << "| key | unit | shape | default | range | description |\n|---|---|---|---|---|---|\n";
+  for (const ctl::ParameterSpec& p : rmc::safety::safetySchema().specs()) {
+    std::string default_text = defaultText(p, nullptr);
+    if (p.name == "max_tracking_error") default_text = "not checked";
+    std::cout << "| `safety." << p.name << "` | " << cell(p.unit.empty() ? "-" : p.unit) << " | "
+              << shapeText(p.shape) << " | " << cell(default_text) << " | " << cell(rangeText(p)) << " | "
+              << cell(p.description) << " |\n";
+  }
+  return 0;
+}
+
+// One line per protective stop or fault of the run (transitions out of ACTIVE, into FAULT), from the record.
+void printSafety(const rmc::sim::RunRecord& record, std::ostream& out) {
+  namespace sv = rmc::transport::supervisor;
+  std::size_t stops = 0;
+  for (std::size_t k = 0; k < record.safety_state.size(); ++k) {
+    const std::uint8_t previous = k ? record.safety_state[k - 1] : sv::kActive;
+    const std::uint8_t now = record.safety_state[k];
+    if (now == previous || (now != sv::kStopping && now != sv::kFault)) continue;
+    ++stops;
+    char line[200];
+    std::snprintf(line, sizeof line, "safety: %s at t = %.4g s (step %zu): %s\n", rmc::safety::stateName(now),
+                  record.t[k], k, rmc::safety::reasonName(record.safety_reason[k]));
+    out << line;
+  }
+  if (stops == 0 && !record.safety_state.empty()) {
+    const std::uint8_t last = record.safety_state.back();
+    if (last != sv::kActive) out << "safety: " << rmc::safety::stateName(last) << " at the end of the run\n";
+  }
+}
+
 void printSummary(const rmc::sim::Scenario& scenario, const rmc::sim::RunRecord& record, std::ostream& out) {
   const rmc::sim::RunSummary s = rmc::sim::summarizeRunRecord(record);
   out << "scheme " << scenario.scheme->id << " on " << scenario.controller_model.robot_name << " ("
@@ -138,6 +176,7 @@ void printSummary(const rmc::sim::Scenario& scenario, const rmc::sim::RunRecord&
 
 int runSim(const SimOptions& o) {
   if (o.list_schemes) return listSchemes(o);
+  if (o.list_safety) return listSafety();
   if (o.scenario.empty()) {
     std::cerr << "rmc sim: a SCENARIO.yaml is required (or --list-schemes)\n";
     return 2;
@@ -155,8 +194,25 @@ int runSim(const SimOptions& o) {
   }
   for (const std::string& w : scenario.warnings) std::cerr << "rmc sim: warning: " << w << "\n";
   rmc::sim::RunRecord record;
+  std::unique_ptr<rmc::safety::BlackBox> black_box;
   try {
-    record = rmc::sim::runScenario(scenario);
+    rmc::sim::RunOptions run;
+    if (!o.black_box_dir.empty()) {
+      rmc::safety::BlackBoxConfig box;
+      box.directory = o.black_box_dir;
+      box.prefix = "blackbox_" + scenario.controller_model.robot_name;
+      box.period_s = 1.0 / scenario.rate_hz;
+      black_box = std::make_unique<rmc::safety::BlackBox>(scenario.controller_model.dof(), box);
+      run.black_box = black_box.get();
+    }
+    record = rmc::sim::runScenario(scenario, run);
+    if (black_box) {
+      black_box->complete();
+      std::string error;
+      while (black_box->writePending(&error)) {
+      }
+      if (!error.empty()) throw std::runtime_error(error);
+    }
   } catch (const std::exception& e) {
     std::cerr << "rmc sim: " << o.scenario << ": scheme " << scenario.scheme->id << ": " << e.what() << "\n";
     return 2;
@@ -170,6 +226,11 @@ int runSim(const SimOptions& o) {
     }
   }
   printSummary(scenario, record, std::cout);
+  printSafety(record, std::cout);
+  if (black_box && black_box->dumpsWritten() > 0) {
+    std::cout << "black box: " << black_box->dumpsWritten() << " file" << (black_box->dumpsWritten() == 1 ? "" : "s")
+              << " in " << o.black_box_dir << " (last " << black_box->lastFile() << ")\n";
+  }
   if (!o.out.empty()) {
     std::cout << "wrote " << o.out << " (" << record.size() << " rows, "
               << rmc::sim::runRecordCsvHeader(record).size() << " columns)\n";
@@ -195,6 +256,11 @@ void registerSimCommands(CLI::App& app) {
                 "print the registered schemes and their gains as Markdown, then exit");
   sim->add_option("--robot", options->robot,
                   "with --list-schemes: evaluate model-dependent defaults on this URDF");
+  sim->add_flag("--list-safety", options->list_safety,
+                "print the keys of the scenario's safety: section as Markdown, then exit");
+  sim->add_option("--black-box-dir", options->black_box_dir,
+                  "write the supervisor's black box (the last 2 s before every protective stop and fault, and "
+                  "the stop) as CSV files into this folder");
   sim->callback([options]() {
     const int code = runSim(*options);
     if (code != 0) throw CLI::RuntimeError(code);

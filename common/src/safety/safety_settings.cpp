@@ -121,13 +121,13 @@ void readUrdfSoftLimits(const std::string& urdf_path,
                         const rmc::dynamics::Model& model,
                         Eigen::VectorXd& soft_lower,
                         Eigen::VectorXd& soft_upper,
-                        std::vector<std::string>& errors) {
+                        std::vector<std::string>& problems) {
   const int n = model.dof();
   soft_lower = Eigen::VectorXd::Constant(n, -kInfinity);
   soft_upper = Eigen::VectorXd::Constant(n, kInfinity);
   tinyxml2::XMLDocument document;
   if (document.LoadFile(urdf_path.c_str()) != tinyxml2::XML_SUCCESS) {
-    errors.push_back(
+    problems.push_back(
         urdf_path + ": cannot read the URDF for its <safety_controller> soft limits: " + document.ErrorStr());
     return;
   }
@@ -148,14 +148,14 @@ void readUrdfSoftLimits(const std::string& urdf_path,
       if (!text) continue;
       double value = 0.0;
       if (safety->QueryDoubleAttribute(attribute, &value) != tinyxml2::XML_SUCCESS || !std::isfinite(value)) {
-        errors.push_back(where + attribute + ">: expected a number, got \"" + text + "\"");
+        problems.push_back(where + attribute + ">: expected a number, got \"" + text + "\"");
         continue;
       }
       if (limits.hasPositionLimits() && (value < limits.lower || value > limits.upper)) {
         std::ostringstream out;
         out << where << attribute << ">: " << value << " is outside the joint's limits [" << limits.lower
             << ", " << limits.upper << "]";
-        errors.push_back(out.str());
+        problems.push_back(out.str());
         continue;
       }
       (lower ? soft_lower : soft_upper)[i] = value;
@@ -164,7 +164,7 @@ void readUrdfSoftLimits(const std::string& urdf_path,
       std::ostringstream out;
       out << where << ">: soft_lower_limit " << soft_lower[i] << " is above soft_upper_limit "
           << soft_upper[i];
-      errors.push_back(out.str());
+      problems.push_back(out.str());
       soft_lower[i] = -kInfinity;
       soft_upper[i] = kInfinity;
     }

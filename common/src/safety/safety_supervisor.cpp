@@ -77,6 +77,17 @@ bool allFinite(const Eigen::VectorXd& v) {
   return true;
 }
 
+// The speed profile of a controlled stop from speed v0 >= 0: the motion of dv/dt = -clamp(g v, +-a) (constant
+// deceleration a down to a / g, then the exponential approach at rate g), t seconds after its start. Its
+// acceleration is continuous (-a at the switch on both sides), so joints that end their constant-deceleration
+// phase at different times do not jerk each other through the coupling.
+double profileSpeed(double v0, double a, double g, double t) {
+  const double switch_speed = a / g;
+  const double t_switch = v0 > switch_speed ? (v0 - switch_speed) / a : 0.0;
+  if (t < t_switch) return v0 - a * t;
+  return std::min(v0, switch_speed) * std::exp(-g * (t - t_switch));
+}
+
 Eigen::VectorXd observerGain(const SupervisorConfig& c, const rmc::dynamics::Model& model) {
   return perJoint(c.observer_gain, Eigen::VectorXd::Constant(model.dof(), kDefaultObserverGain),
                   "observer_gain", model);
@@ -103,7 +114,8 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
     : model_(model),
       data_(model),
       config_(std::move(config)),
-      observer_(model, observerGain(config_, model)) {
+      observer_(model, observerGain(config_, model)),
+      detector_(model, observerGain(config_, model)) {
   const int n = model_.dof();
   if (n <= 0) throw std::invalid_argument("bridge.supervisor: the model has no movable joint");
   requirePositive(config_.fallback_effort, "fallback_effort");
@@ -186,6 +198,7 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
   hold_damping_ = Eigen::VectorXd::Zero(n);
   frozen_compensation_ = Eigen::VectorXd::Zero(n);
   speed_floor_ = Eigen::VectorXd::Zero(n);
+  stop_v0_ = Eigen::VectorXd::Zero(n);
   residual_history_ = Eigen::MatrixXd::Zero(n, config_.collision_lookback_steps);
   enabled_ = config_.auto_enable;
   state_ = state::kInit;
@@ -200,6 +213,7 @@ void SafetySupervisor::start(const Eigen::VectorXd& q, std::int64_t step) {
   }
   captureHold(q);
   observer_.reset();
+  detector_.reset();
   transition(state::kHold, reason::kStartup, step, -1, kNotApplicable, kNotApplicable,
              "started: holding position");
 }
@@ -270,11 +284,16 @@ void SafetySupervisor::cycle(double t,
 }
 
 void SafetySupervisor::updateObserver(const SupervisorInput& in) {
-  if (in.phi_hat) observer_.setParameters(*in.phi_hat);  // a wrong size or non-finite estimate is ignored
   const Eigen::VectorXd& applied =
       in.tau_measured && in.tau_measured->size() == model_.dof() ? *in.tau_measured : tau_previous_;
   const double dt = in.t - last_observer_t_;
   observer_.update(*in.q, *in.qd, applied, dt);
+  // A wrong size or non-finite estimate is ignored (the detector keeps the parameters it has).
+  if (in.phi_hat && detector_.setParameters(*in.phi_hat) && !estimate_given_) {
+    estimate_given_ = true;
+    detector_.reset();  // starts now: until it runs, externalTorque() is 0 (and no collision is detected)
+  }
+  if (estimate_given_) detector_.update(*in.q, *in.qd, applied, dt);
   last_observer_t_ = in.t;
   // The estimates of the last cycles: after a collision, d is the one from before the contact.
   residual_history_.col(history_next_) = observer_.residual();
@@ -299,6 +318,7 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
                      "measurement not finite or of the wrong size: zero torque", true);
     }
     observer_.reset();
+    detector_.reset();
     outputZero(in.t, tau_out);
     recordBlackBox(in, tau_out);
     return;
@@ -331,15 +351,7 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
   }
 
   if (state_ == state::kStopping) {
-    if (!stopping_timed_) {
-      // The stop has a time budget: the deceleration time plus 5 time constants of the final exponential
-      // approach (stopTimeBound). Speeds are watched from here on: none may grow.
-      stopping_timed_ = true;
-      speed_warned_ = false;
-      stopping_start_t_ = in.t;
-      stopping_budget_s_ = stopTimeBound(qd) - config_.command_timeout_s;
-      speed_floor_ = qd.cwiseAbs();
-    }
+    if (!stopping_timed_) beginStop(in.t, qd);
     int faster = -1;
     for (int i = 0; i < n; ++i) {
       const double speed = std::abs(qd[i]);
@@ -354,7 +366,8 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
                     "controlled stop: joint %d (%s) sped up to %.4g rad/s (slowest so far %.4g)", faster,
                     model_.joint_names[static_cast<std::size_t>(faster)].c_str(), std::abs(qd[faster]),
                     speed_floor_[faster]);
-      transition(state_, stop_reason_, in.step, faster, std::abs(qd[faster]), speed_floor_[faster], detail);
+      transition(state_, reason::kStopSpeedIncrease, in.step, faster, std::abs(qd[faster]),
+                 speed_floor_[faster], detail);
     }
     double fastest = 0.0;
     int fastest_joint = 0;
@@ -414,13 +427,32 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
       tau_out = last_command_;  // zero-order hold between commands, up to the timeout
       break;
     case state::kStopping: {
-      // a_i = -clamp(stop_gain qd_i, +-stop_deceleration_i) by inverse dynamics on the bridge's model,
-      // rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q), minus d: what the model does not explain (an unknown
-      // payload pulling the joints, friction) is compensated, so the joints decelerate at a whatever the
-      // payload.
+      if (!stopping_timed_) beginStop(in.t, qd);  // entered in this cycle (after the STOPPING block)
+      // Each joint follows a velocity profile from its speed v0_i at the start of the stop to rest: constant
+      // deceleration stop_deceleration_i down to a_i / stop_gain, then exponential (profileSpeed), with
+      //   a_i = dv_ref,i/dt - stop_gain (qd_i - v_ref,i), clamped to +-2 stop_deceleration_i (a joint that
+      //   falls behind its profile catches up) and never along the joint's motion (a stop never speeds a
+      //   joint up),
+      // made by inverse dynamics on the bridge's model, rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q), minus
+      // d: what the model does not explain (an unknown payload, friction) is compensated, so the joints
+      // follow the profile whatever the payload, and the stop ends in stopTimeBound(). The reference
+      // acceleration over the coming period T (the last cycle's) lands exactly on the profile, also where it
+      // reaches 0 within the period, so that a joint does not overshoot zero speed.
+      const double elapsed = std::max(in.t - stopping_start_t_, 0.0);
+      const double period = have_previous_ && in.t > last_cycle_t_ ? in.t - last_cycle_t_ : 0.0;
+      const double g = config_.stop_gain;
       for (int i = 0; i < n; ++i) {
-        acceleration_[i] =
-            -std::clamp(config_.stop_gain * qd[i], -stop_deceleration_[i], stop_deceleration_[i]);
+        const double a = stop_deceleration_[i];
+        const double v0 = stop_v0_[i];
+        const double direction = v0 > 0.0 ? 1.0 : (v0 < 0.0 ? -1.0 : 0.0);
+        const double speed_ref = profileSpeed(std::abs(v0), a, g, elapsed);
+        const double speed_next = profileSpeed(std::abs(v0), a, g, elapsed + period);
+        const double a_ref = period > 0.0 ? direction * (speed_next - speed_ref) / period
+                                          : -direction * std::min(a, g * speed_ref);
+        double wanted = a_ref - config_.stop_gain * (qd[i] - direction * speed_ref);
+        wanted = std::clamp(wanted, -2.0 * a, 2.0 * a);
+        if (wanted * qd[i] > 0.0) wanted = 0.0;
+        acceleration_[i] = wanted;
       }
       tau_out = rmc::dynamics::rnea(model_, data_, q, qd, acceleration_);
       tau_out -= d;
@@ -440,6 +472,17 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
   }
   envelope(in.t, tau_out);
   recordBlackBox(in, tau_out);
+}
+
+void SafetySupervisor::beginStop(double t, const Eigen::VectorXd& qd) {
+  // The stop has a time budget: the profile's deceleration time plus 5 time constants of the final
+  // exponential approach (stopTimeBound). Speeds are watched from here on: none may grow.
+  stopping_timed_ = true;
+  speed_warned_ = false;
+  stopping_start_t_ = t;
+  stopping_budget_s_ = stopTimeBound(qd) - config_.command_timeout_s;
+  speed_floor_ = qd.cwiseAbs();
+  stop_v0_ = qd;
 }
 
 void SafetySupervisor::checkActive(const SupervisorInput& in) {
@@ -487,8 +530,8 @@ void SafetySupervisor::checkActive(const SupervisorInput& in) {
       return;
     }
   }
-  if (config_.collision_detection && observer_.running()) {
-    const Eigen::VectorXd& r = observer_.residual();
+  if (config_.collision_detection && (estimate_given_ ? detector_.running() : observer_.running())) {
+    const Eigen::VectorXd& r = externalTorque();
     int worst = -1;
     double worst_ratio = 1.0;
     for (int i = 0; i < n; ++i) {
@@ -581,7 +624,7 @@ void SafetySupervisor::recordBlackBox(const SupervisorInput& in, const Eigen::Ve
   s.command = in.command;
   s.tau = &tau_out;
   s.tau_measured = in.tau_measured;
-  s.tau_ext = &observer_.residual();
+  s.tau_ext = &externalTorque();
   black_box_->record(s);
 }
 

@@ -3,10 +3,15 @@
 #include <cmath>
 #include <limits>
 
+#include "rmc/transport/messages.hpp"
+
 namespace rmc::sim {
 
-RunRecord runClosedLoop(Plant& plant, rmc::control::ControlLaw& law, rmc::control::EstimationLaw* estimator,
-                        const SetpointFunction& setpoint, const ClosedLoopOptions& options,
+RunRecord runClosedLoop(Plant& plant,
+                        rmc::control::ControlLaw& law,
+                        rmc::control::EstimationLaw* estimator,
+                        const SetpointFunction& setpoint,
+                        const ClosedLoopOptions& options,
                         const Eigen::VectorXd& phi_true) {
   const int n = plant.model().dof();
   const double dt = 1.0 / options.rate_hz;
@@ -36,7 +41,7 @@ RunRecord runClosedLoop(Plant& plant, rmc::control::ControlLaw& law, rmc::contro
     law.compute(input, output);
     if (estimator) {
       const rmc::control::EstimationInput estimation{k, t, dt, q, qd, q_d, qd_d, qdd_d, tau_previous};
-      estimator->update(estimation, estimate);   // estimate_{k-1} -> estimate_k, after the law has used it
+      estimator->update(estimation, estimate);  // estimate_{k-1} -> estimate_k, after the law has used it
     }
     const Eigen::VectorXd& applied = plant.step(output.tau, dt);
     tau_previous = applied;
@@ -52,8 +57,134 @@ RunRecord runClosedLoop(Plant& plant, rmc::control::ControlLaw& law, rmc::contro
     record.phi_hat.push_back(estimate.phi_hat);
     record.delta_hat.push_back(estimate.delta_hat);
     record.d_hat.push_back(estimate.d_hat);
-    record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon : std::numeric_limits<double>::quiet_NaN());
+    record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon
+                                                       : std::numeric_limits<double>::quiet_NaN());
     record.saturated.push_back(output.saturated || plant.lastStepClamped() ? 1 : 0);
+  }
+  return record;
+}
+
+}  // namespace rmc::sim
+
+namespace rmc::sim {
+
+namespace sv = rmc::transport::supervisor;
+
+void ProtectiveStopHold::observe(std::uint8_t supervisor_state, const Eigen::VectorXd& q) {
+  const bool was_active = last_state_ == sv::kActive;
+  last_state_ = supervisor_state;
+  if (supervisor_state == sv::kStopping) {  // being stopped: hold once it is at rest
+    stopping_seen_ = true;
+    return;
+  }
+  const bool after_stop = stopping_seen_ || (was_active && supervisor_state != sv::kActive);
+  if (!after_stop) return;
+  stopping_seen_ = false;
+  holding_ = true;
+  target_ = q;
+}
+
+void ProtectiveStopHold::apply(Eigen::VectorXd& q_d, Eigen::VectorXd& qd_d, Eigen::VectorXd& qdd_d) const {
+  if (!holding_ || target_.size() != q_d.size()) return;
+  q_d = target_;
+  qd_d.setZero();
+  qdd_d.setZero();
+}
+
+RunRecord runSupervisedLoop(Plant& plant,
+                            rmc::control::ControlLaw& law,
+                            rmc::control::EstimationLaw* estimator,
+                            const SetpointFunction& setpoint,
+                            const ClosedLoopOptions& options,
+                            const Eigen::VectorXd& phi_true,
+                            rmc::safety::SafetySupervisor& supervisor,
+                            const SupervisedLoopHooks& hooks) {
+  const int n = plant.model().dof();
+  const double dt = 1.0 / options.rate_hz;
+  const long steps = std::lround(options.duration_s * options.rate_hz);
+  RunRecord record;
+  record.dof = n;
+  Eigen::VectorXd q_d = Eigen::VectorXd::Zero(n), qd_d = q_d, qdd_d = q_d;
+  Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(n), tau_out = tau_previous;
+  Eigen::VectorXd q = plant.q(), qd = plant.qd(), q_previous = q;
+  Eigen::VectorXd phi_used;
+  rmc::control::Estimate estimate;
+  if (estimator) estimator->initialize(options.initial_estimate, estimate);
+  rmc::control::ControlOutput output;
+  output.tau = Eigen::VectorXd::Zero(n);
+  law.reset(q);
+  supervisor.start(q, 0);
+  ProtectiveStopHold hold;
+  std::uint8_t seen_previous = supervisor.state();
+  const bool with_lyapunov = phi_true.size() == 10 * n;
+  for (long k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    q = plant.q();
+    qd = plant.qd();
+    const std::uint8_t seen = supervisor.state();        // what joint_state k carries (after cycle k-1)
+    if (k > 0) hold.observe(seen_previous, q_previous);  // setpoint k answers joint_state k-1
+    setpoint(t, q_d, qd_d, qdd_d);
+    hold.apply(q_d, qd_d, qdd_d);
+    supervisor.clampSetpoint(q_d, qd_d, qdd_d);
+    const bool active = k == 0 || seen == sv::kActive;
+    if (!active) law.reset(q);
+    const rmc::control::ControlInput input{k, t, dt, q, qd, q_d, qd_d, qdd_d, estimate};
+    double v = std::numeric_limits<double>::quiet_NaN();
+    if (with_lyapunov) {
+      const rmc::control::LyapunovInput lyapunov_input{input, plant.model(), plant.data(), phi_true};
+      v = law.lyapunov(lyapunov_input);
+    }
+    law.compute(input, output);
+    phi_used = estimate.phi_hat;  // estimate_{k-1}, the one the law used
+    if (estimator && active) {
+      const rmc::control::EstimationInput estimation{k, t, dt, q, qd, q_d, qd_d, qdd_d, tau_previous};
+      estimator->update(estimation, estimate);
+    }
+    const Eigen::VectorXd* command = &output.tau;
+    if (hooks.drop_command && hooks.drop_command(k)) {
+      command = nullptr;
+    } else {
+      const rmc::safety::CommandCheck check =
+          supervisor.checkCommand(output.tau.data(), static_cast<std::size_t>(output.tau.size()));
+      if (check.reason != rmc::transport::reason::kNone) {
+        supervisor.reject(check, k);
+        command = nullptr;
+      }
+    }
+    if (hooks.before_cycle) hooks.before_cycle(k, supervisor);
+    rmc::safety::SupervisorInput in;
+    in.t = t;
+    in.step = k;
+    in.q = &q;
+    in.qd = &qd;
+    in.command = command;
+    in.tau_measured = &tau_previous;
+    in.q_d = &q_d;
+    in.phi_hat = phi_used.size() == 10 * n ? &phi_used : nullptr;
+    supervisor.cycle(in, tau_out);
+    const Eigen::VectorXd& applied = plant.step(tau_out, dt);
+    tau_previous = applied;
+
+    record.t.push_back(t);
+    record.q.push_back(q);
+    record.qd.push_back(qd);
+    record.q_d.push_back(q_d);
+    record.qd_d.push_back(qd_d);
+    record.qdd_d.push_back(qdd_d);
+    record.tau.push_back(applied);
+    record.lyapunov.push_back(v);
+    record.phi_hat.push_back(estimate.phi_hat);
+    record.delta_hat.push_back(estimate.delta_hat);
+    record.d_hat.push_back(estimate.d_hat);
+    record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon
+                                                       : std::numeric_limits<double>::quiet_NaN());
+    record.saturated.push_back(
+        output.saturated || plant.lastStepClamped() || supervisor.lastCycleClamped() ? 1 : 0);
+    record.safety_state.push_back(supervisor.state());
+    record.safety_reason.push_back(supervisor.stopReason());
+    record.tau_ext.push_back(supervisor.externalTorque());
+    seen_previous = seen;
+    q_previous = q;
   }
   return record;
 }

@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rmc/safety/safety_supervisor.hpp"
+
 namespace rmc::sim {
 
 namespace {
@@ -63,6 +65,9 @@ std::vector<std::string> runRecordCsvHeader(const RunRecord& record) {
   header.push_back("epsilon");
   for (Eigen::Index i = 0; i < c.d_hat; ++i) header.push_back("d_hat." + std::to_string(i));
   header.push_back("saturated");
+  header.push_back("safety_state");
+  header.push_back("safety_reason");
+  for (int i = 0; i < record.dof; ++i) header.push_back("tau_ext." + std::to_string(i));
   return header;
 }
 
@@ -89,6 +94,12 @@ void writeRunRecordCsv(std::ostream& out, const RunRecord& record) {
     appendVector(line, record.d_hat, k, c.d_hat);
     line += ',';
     line += (k < record.saturated.size() && record.saturated[k]) ? '1' : '0';
+    // Safety columns; an unsupervised record has none of them (UNKNOWN, nan).
+    line += ',';
+    line += k < record.safety_state.size() ? rmc::safety::stateName(record.safety_state[k]) : "UNKNOWN";
+    line += ',';
+    line += k < record.safety_reason.size() ? rmc::safety::reasonName(record.safety_reason[k]) : "UNKNOWN";
+    appendVector(line, record.tau_ext, k, n);
     out << line << '\n';
   }
 }

@@ -544,6 +544,38 @@ void readTrajectory(const YAML::Node& node,
   }
 }
 
+// The `safety:` section: nested maps flattened to the keys of rmc::safety::safetySchema() ("collision.threshold",
+// ...) and validated against it. The robot URDF's <safety_controller> soft limits are read here too; problems
+// with them are warnings (the URDF limits still apply).
+void readSafety(const YAML::Node& node, const dyn::Model& model, const std::string& urdf_path, Checker& check,
+                rmc::safety::SafetySettings& settings, std::vector<std::string>& warnings) {
+  std::map<std::string, ctl::RawParameter> given;
+  auto take = [&](const YAML::Node& value, const std::string& key) {
+    bool ok = true;
+    ctl::RawParameter raw = rawParameter(value, "safety." + key, check, ok);
+    if (ok) given[key] = std::move(raw);
+  };
+  if (node && check.map(node, "safety", {"collision", "max_tracking_error", "limits"})) {
+    for (const char* group : {"collision", "limits"}) {
+      const YAML::Node section = node[group];
+      if (!section) continue;
+      const std::vector<std::string> keys =
+          std::string(group) == "collision" ? std::vector<std::string>{"enabled", "threshold", "observer_gain"}
+                                            : std::vector<std::string>{"braking_distance", "margin", "clamp_setpoints"};
+      if (!check.map(section, std::string("safety.") + group, keys)) continue;
+      for (const std::string& key : keys) {
+        if (section[key]) take(section[key], std::string(group) + "." + key);
+      }
+    }
+    if (node["max_tracking_error"]) take(node["max_tracking_error"], "max_tracking_error");
+  }
+  settings = rmc::safety::resolveSafetySettings(given, model, "safety", check.errors);
+  std::vector<std::string> problems;
+  rmc::safety::readUrdfSoftLimits(urdf_path, model, settings.soft_lower_limits, settings.soft_upper_limits,
+                                  problems);
+  for (const std::string& p : problems) warnings.push_back("robot: " + p + " (ignored)");
+}
+
 Scenario loadFromNode(YAML::Node root,
                       const std::string& base_directory,
                       const ScenarioOptions& options,
@@ -555,7 +587,8 @@ Scenario loadFromNode(YAML::Node root,
   s.source = source_name;
   if (!check.map(
           root, "",
-          {"robot", "gravity", "rate_hz", "duration_s", "plant", "trajectory", "controller", "estimator"})) {
+          {"robot", "gravity", "rate_hz", "duration_s", "plant", "trajectory", "controller", "estimator",
+           "safety"})) {
     throw ScenarioError(check.errors);
   }
 
@@ -737,6 +770,8 @@ Scenario loadFromNode(YAML::Node root,
     }
   }
 
+  if (controller_model) readSafety(root["safety"], *controller_model, s.robot_path, check, s.safety, s.warnings);
+
   if (!check.errors.empty()) throw ScenarioError(check.errors);
   s.controller_model = std::move(*controller_model);
   s.plant_model = std::move(*plant_model);
@@ -806,7 +841,15 @@ Eigen::VectorXd truePlantParameters(const Scenario& scenario) {
   return dyn::modelParameters(scenario.plant_model);
 }
 
-RunRecord runScenario(const Scenario& scenario) {
+rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep) {
+  rmc::safety::SupervisorConfig config = rmc::safety::bridgeSupervisorDefaults(1.0 / scenario.rate_hz, lockstep);
+  rmc::safety::applySafetySettings(scenario.safety, config);
+  return config;
+}
+
+RunRecord runScenario(const Scenario& scenario) { return runScenario(scenario, RunOptions{}); }
+
+RunRecord runScenario(const Scenario& scenario, const RunOptions& run) {
   if (!scenario.scheme) throw std::invalid_argument("scenario has no scheme");
   Plant plant = makePlant(scenario);
   std::unique_ptr<ctl::ControlLaw> law =
@@ -817,8 +860,14 @@ RunRecord runScenario(const Scenario& scenario) {
     estimator = scenario.scheme->make_estimation_law(scenario.controller_model, scenario.gains);
   }
   const Trajectory trajectory = makeTrajectory(scenario);
-  return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
-                       closedLoopOptions(scenario), truePlantParameters(scenario));
+  if (!run.supervised) {
+    return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(), closedLoopOptions(scenario),
+                         truePlantParameters(scenario));
+  }
+  rmc::safety::SafetySupervisor supervisor(scenario.controller_model, makeSupervisorConfig(scenario));
+  supervisor.attachBlackBox(run.black_box);
+  return runSupervisedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(), closedLoopOptions(scenario),
+                           truePlantParameters(scenario), supervisor, run.hooks);
 }
 
 }  // namespace rmc::sim

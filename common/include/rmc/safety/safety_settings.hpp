@@ -57,13 +57,13 @@ SafetySettings resolveSafetySettings(const std::map<std::string, rmc::control::R
 SafetySettings defaultSafetySettings(const rmc::dynamics::Model& model);
 
 // <safety_controller soft_lower_limit=... soft_upper_limit=...> of every movable joint of `model` in the URDF
-// file (joints matched by name; +-inf where absent). Appends to `errors` (naming the file and joint) when the
-// file cannot be read or a soft limit is not a number, or lies outside the joint's limits.
+// file (joints matched by name; +-inf where absent). Appends to `problems` (naming the file and joint) when
+// the file cannot be read or a soft limit is not a number, or lies outside the joint's limits.
 void readUrdfSoftLimits(const std::string& urdf_path,
                         const rmc::dynamics::Model& model,
                         Eigen::VectorXd& soft_lower,
                         Eigen::VectorXd& soft_upper,
-                        std::vector<std::string>& errors);
+                        std::vector<std::string>& problems);
 
 // Writes the settings into a supervisor configuration (the members documented in safety_supervisor.hpp).
 void applySafetySettings(const SafetySettings& settings, SupervisorConfig& config);

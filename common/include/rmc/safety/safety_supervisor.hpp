@@ -124,9 +124,12 @@ class SafetySupervisor {
   std::uint16_t stopReason() const { return stop_reason_; }
   const Eigen::VectorXd& effortLimits() const { return effort_; }
   const SupervisorConfig& config() const { return config_; }
-  // The momentum observer's estimate of the external joint torques at the last cycle [N m] (zero until it
-  // runs).
-  const Eigen::VectorXd& externalTorque() const { return observer_.residual(); }
+  // The estimate of the external joint torques at the last cycle [N m] (zero until the observer runs): the
+  // momentum observer on the scheme's parameter estimate when one is given (SupervisorInput::phi_hat), on the
+  // nominal model otherwise. The collision check uses it.
+  const Eigen::VectorXd& externalTorque() const {
+    return estimate_given_ ? detector_.residual() : observer_.residual();
+  }
   // The position window of the braking-distance check and the setpoint clamp: the URDF limits intersected
   // with the soft limits, shrunk by limit_margin (+-inf where a joint has none).
   const Eigen::VectorXd& windowLower() const { return window_lower_; }
@@ -202,13 +205,19 @@ class SafetySupervisor {
   void captureHold(const Eigen::VectorXd& q);     // q_hold = q, hold gains from M(q_hold)
   void outputZero(double t, Eigen::VectorXd& tau_out);
   void updateObserver(const SupervisorInput& in);
-  const Eigen::VectorXd& compensation() const;  // d of HOLD / STOPPING
+  void beginStop(double t, const Eigen::VectorXd& qd);  // profile start, budget, speed watch
+  const Eigen::VectorXd& compensation() const;          // d of HOLD / STOPPING
   void recordBlackBox(const SupervisorInput& in, const Eigen::VectorXd& tau_out);
 
   const rmc::dynamics::Model& model_;
   rmc::dynamics::Data data_;
   SupervisorConfig config_;
-  MomentumObserver observer_;
+  // Two observers: `observer_` on the nominal model, whose estimate d is compensated by HOLD and STOPPING
+  // (their inverse dynamics use the nominal model: d must be the residual of that same model), and
+  // `detector_` on the scheme's current parameter estimate, for collision detection (an adapted model
+  // explains an unknown payload, a collision it does not). Without an estimate only `observer_` runs.
+  MomentumObserver observer_, detector_;
+  bool estimate_given_ = false;
   Eigen::VectorXd effort_, stop_deceleration_, q_hold_, tau_previous_, acceleration_, gravity_;
   Eigen::VectorXd position_lower_, position_upper_, velocity_limit_;  // +-inf where not checked
   Eigen::VectorXd window_lower_, window_upper_;                       // braking check and setpoint clamp
@@ -216,7 +225,7 @@ class SafetySupervisor {
   Eigen::VectorXd last_command_;                                      // held between commands in ACTIVE
   Eigen::VectorXd hold_stiffness_, hold_damping_;  // hold_kp M_ii(q_hold), hold_kd M_ii(q_hold)
   Eigen::MatrixXd residual_history_;  // n x lookback: the observer's estimates of the last cycles
-  Eigen::VectorXd frozen_compensation_, speed_floor_;
+  Eigen::VectorXd frozen_compensation_, speed_floor_, stop_v0_;
   int history_next_ = 0, history_count_ = 0;
   bool compensation_frozen_ = false;
   bool hold_capture_pending_ = false;  // after a reset: q_hold from the next measurement

@@ -14,6 +14,9 @@
 
 #include "rmc/control/scheme.hpp"
 #include "rmc/dynamics/model.hpp"
+#include "rmc/safety/black_box.hpp"
+#include "rmc/safety/safety_settings.hpp"
+#include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/sim/closed_loop.hpp"
 #include "rmc/sim/plant.hpp"
 #include "rmc/sim/trajectory.hpp"
@@ -57,6 +60,10 @@ struct Scenario {
   rmc::control::ParameterValues gains;  // every parameter of the scheme's schema, defaults filled in
   rmc::control::InitialEstimate initial_estimate = rmc::control::InitialEstimate::kNominal;
 
+  // The `safety:` section (rmc/safety/safety_settings.hpp), with the robot URDF's <safety_controller> soft
+  // limits. The bridge and `rmc sim` apply the same settings (makeSupervisorConfig).
+  rmc::safety::SafetySettings safety;
+
   rmc::dynamics::Model controller_model;  // what the control and estimation laws know
   rmc::dynamics::Model plant_model;       // what is simulated (payload added)
   std::vector<std::string> warnings;      // URDF loader warnings, prefixed with the key (robot / plant.urdf)
@@ -86,8 +93,20 @@ ClosedLoopOptions closedLoopOptions(const Scenario& scenario);
 // The plant's parameters in the regressor's body order (10 n), for the Lyapunov functions.
 Eigen::VectorXd truePlantParameters(const Scenario& scenario);
 
-// Builds the scheme's control (and estimation) law from the scenario and runs the closed loop. The factories'
-// configuration-time checks throw std::exception with their message.
+// The supervisor's configuration for this scenario: the bridge's defaults (rmc::safety::
+// bridgeSupervisorDefaults at 1 / rate_hz) and the scenario's `safety:` settings. `rmc sim` uses lockstep = true.
+rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep = true);
+
+struct RunOptions {
+  bool supervised = true;                     // false: the loop without the supervisor (runClosedLoop)
+  SupervisedLoopHooks hooks;                  // test hooks of the supervised loop
+  rmc::safety::BlackBox* black_box = nullptr;   // attached to the supervisor when given
+};
+
+// Builds the scheme's control (and estimation) law from the scenario and runs the closed loop, with the safety
+// supervisor between the law and the plant (runSupervisedLoop) unless options.supervised is false. The
+// factories' configuration-time checks throw std::exception with their message.
 RunRecord runScenario(const Scenario& scenario);
+RunRecord runScenario(const Scenario& scenario, const RunOptions& options);
 
 }  // namespace rmc::sim

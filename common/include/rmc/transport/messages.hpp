@@ -125,8 +125,9 @@ inline constexpr std::uint16_t kNone = 0, kStartup = 1, kCommandsArrived = 2, kC
                                kShutdown = 15;
 // Added for issue 13 (collision, tracking-error limit, stop time monitoring); their names are in
 // rmc::safety::reasonName until messages.cpp and the IDL's REASON_* constants list them too. kStopTimeout: a
-// controlled stop that did not bring the robot to rest within its time budget (-> FAULT).
-inline constexpr std::uint16_t kCollision = 16, kTrackingError = 17, kStopTimeout = 18;
+// controlled stop that did not bring the robot to rest within its time budget (-> FAULT); kStopSpeedIncrease:
+// a warning (no transition), a joint became faster during a controlled stop.
+inline constexpr std::uint16_t kCollision = 16, kTrackingError = 17, kStopTimeout = 18, kStopSpeedIncrease = 19;
 const char* name(std::uint16_t reason);
 }  // namespace reason
 namespace request {
