@@ -228,8 +228,9 @@ int runSim(const SimOptions& o) {
   printSummary(scenario, record, std::cout);
   printSafety(record, std::cout);
   if (black_box && black_box->dumpsWritten() > 0) {
-    std::cout << "black box: " << black_box->dumpsWritten() << " file" << (black_box->dumpsWritten() == 1 ? "" : "s")
-              << " in " << o.black_box_dir << " (last " << black_box->lastFile() << ")\n";
+    const std::int64_t files = black_box->dumpsWritten();
+    std::cout << "black box: " << files << " file" << (files == 1 ? "" : "s") << " in " << o.black_box_dir
+              << " (last " << black_box->lastFile() << ")\n";
   }
   if (!o.out.empty()) {
     std::cout << "wrote " << o.out << " (" << record.size() << " rows, "
@@ -259,8 +260,8 @@ void registerSimCommands(CLI::App& app) {
   sim->add_flag("--list-safety", options->list_safety,
                 "print the keys of the scenario's safety: section as Markdown, then exit");
   sim->add_option("--black-box-dir", options->black_box_dir,
-                  "write the supervisor's black box (the last 2 s before every protective stop and fault, and "
-                  "the stop) as CSV files into this folder");
+                  "write the supervisor's black box (the last 2 s before every protective stop and "
+                  "fault, and the stop) as CSV files into this folder");
   sim->callback([options]() {
     const int code = runSim(*options);
     if (code != 0) throw CLI::RuntimeError(code);

@@ -601,11 +601,12 @@ TEST(SafetySupervisor, CommandsWhileStoppingDoNotReactivateBeforeHold) {
   // STOPPING torque: M a + C qd + g minus the observer's estimate of what the model does not explain (here: a
   // joint that moves at 0.5 rad/s without changing q), with a on the stop profile of joint 0 (10 rad/s^2 from
   // 0.5 rad/s, started at the first cycle in STOPPING, t = 1 ms: 0.47 rad/s at t = 4 ms) plus the feedback
-  // 50 (0.47 - 0.5): a = -11.5; joint 1 at rest: a = 0.
+  // stop_tracking_gain (0.47 - 0.5); joint 1 at rest: a = 0.
   rmc::dynamics::Data data(model);
-  EXPECT_GT(supervisor.externalTorque().norm(), 0.0);
+  EXPECT_GT(supervisor.compensationTorque().norm(), 0.0);
   const Eigen::VectorXd expected =
-      rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-11.5, 0.0)) - supervisor.externalTorque();
+      rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-10.0 - 0.03 * SupervisorConfig{}.stop_tracking_gain, 0.0)) -
+      supervisor.compensationTorque();
   EXPECT_LT((tau - expected).norm(), 1e-9);
   qd.setZero();
   supervisor.cycle(5e-3, 5, q, qd, nullptr, tau);

@@ -27,6 +27,10 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kEffortRelativeSlack = 1e-9;
 constexpr double kDefaultCollisionThreshold = 20.0;  // [N m]
 constexpr double kDefaultObserverGain = 100.0;       // [1/s]
+// The correction of a joint off its stop profile is at most this many times its stop_deceleration (the effort
+// limits clamp it further): enough to hold back a joint that the others' deceleration drags along through a
+// payload the model does not know.
+constexpr double kStopCorrectionLimit = 10.0;
 
 [[noreturn]] void invalidField(const std::string& field, const std::string& problem) {
   throw std::invalid_argument("bridge.supervisor." + field + ": " + problem);
@@ -93,6 +97,11 @@ Eigen::VectorXd observerGain(const SupervisorConfig& c, const rmc::dynamics::Mod
                   "observer_gain", model);
 }
 
+Eigen::VectorXd compensationGain(const SupervisorConfig& c, const rmc::dynamics::Model& model) {
+  requirePositive(c.compensation_gain, "compensation_gain");
+  return Eigen::VectorXd::Constant(model.dof(), c.compensation_gain);
+}
+
 }  // namespace
 
 SupervisorConfig bridgeSupervisorDefaults(double period_s, bool lockstep) {
@@ -114,7 +123,7 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
     : model_(model),
       data_(model),
       config_(std::move(config)),
-      observer_(model, observerGain(config_, model)),
+      observer_(model, compensationGain(config_, model)),
       detector_(model, observerGain(config_, model)) {
   const int n = model_.dof();
   if (n <= 0) throw std::invalid_argument("bridge.supervisor: the model has no movable joint");
@@ -123,6 +132,7 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
   requirePositive(config_.stop_gain, "stop_gain");
   requirePositive(config_.stop_velocity_tolerance, "stop_velocity_tolerance");
   requirePositive(config_.stop_hold_velocity, "stop_hold_velocity");
+  requirePositive(config_.stop_tracking_gain, "stop_tracking_gain");
   requireNonNegative(config_.hold_kp, "hold_kp");
   requireNonNegative(config_.hold_kd, "hold_kd");
   requirePositive(config_.command_timeout_s, "command_timeout_s");
@@ -194,8 +204,8 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
   acceleration_ = Eigen::VectorXd::Zero(n);
   gravity_ = Eigen::VectorXd::Zero(n);
   last_command_ = Eigen::VectorXd::Zero(n);
-  hold_stiffness_ = Eigen::VectorXd::Zero(n);
-  hold_damping_ = Eigen::VectorXd::Zero(n);
+  hold_mass_ = Eigen::MatrixXd::Zero(n, n);
+  hold_acceleration_ = Eigen::VectorXd::Zero(n);
   frozen_compensation_ = Eigen::VectorXd::Zero(n);
   speed_floor_ = Eigen::VectorXd::Zero(n);
   stop_v0_ = Eigen::VectorXd::Zero(n);
@@ -289,11 +299,8 @@ void SafetySupervisor::updateObserver(const SupervisorInput& in) {
   const double dt = in.t - last_observer_t_;
   observer_.update(*in.q, *in.qd, applied, dt);
   // A wrong size or non-finite estimate is ignored (the detector keeps the parameters it has).
-  if (in.phi_hat && detector_.setParameters(*in.phi_hat) && !estimate_given_) {
-    estimate_given_ = true;
-    detector_.reset();  // starts now: until it runs, externalTorque() is 0 (and no collision is detected)
-  }
-  if (estimate_given_) detector_.update(*in.q, *in.qd, applied, dt);
+  if (in.phi_hat) detector_.setParameters(*in.phi_hat);
+  detector_.update(*in.q, *in.qd, applied, dt);
   last_observer_t_ = in.t;
   // The estimates of the last cycles: after a collision, d is the one from before the contact.
   residual_history_.col(history_next_) = observer_.residual();
@@ -302,7 +309,12 @@ void SafetySupervisor::updateObserver(const SupervisorInput& in) {
 }
 
 const Eigen::VectorXd& SafetySupervisor::compensation() const {
-  return compensation_frozen_ ? frozen_compensation_ : observer_.residual();
+  // STOPPING always compensates the live estimate: the joints follow their profiles and come to rest within
+  // the bound, also against a contact that persists. HOLD after a collision uses the estimate from before the
+  // contact: the robot then yields to a persisting contact like the spring hold_kp M_ii instead of holding
+  // its place against it with the observer's integral action.
+  return compensation_frozen_ && state_ == rmc::transport::supervisor::kHold ? frozen_compensation_
+                                                                             : observer_.residual();
 }
 
 void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out) {
@@ -430,14 +442,15 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
       if (!stopping_timed_) beginStop(in.t, qd);  // entered in this cycle (after the STOPPING block)
       // Each joint follows a velocity profile from its speed v0_i at the start of the stop to rest: constant
       // deceleration stop_deceleration_i down to a_i / stop_gain, then exponential (profileSpeed), with
-      //   a_i = dv_ref,i/dt - stop_gain (qd_i - v_ref,i), clamped to +-2 stop_deceleration_i (a joint that
-      //   falls behind its profile catches up) and never along the joint's motion (a stop never speeds a
-      //   joint up),
-      // made by inverse dynamics on the bridge's model, rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q), minus
-      // d: what the model does not explain (an unknown payload, friction) is compensated, so the joints
-      // follow the profile whatever the payload, and the stop ends in stopTimeBound(). The reference
-      // acceleration over the coming period T (the last cycle's) lands exactly on the profile, also where it
-      // reaches 0 within the period, so that a joint does not overshoot zero speed.
+      //   a_i = dv_ref,i/dt - stop_tracking_gain (qd_i - v_ref,i),
+      // the correction at most kStopCorrectionLimit stop_deceleration_i (a joint that falls behind its
+      // profile catches up, one the others drag along is held back), and a_i never along the joint's motion.
+      // The torque is the inverse dynamics on the bridge's model,
+      //   rnea(q, qd, a) = M(q) a + C(q, qd) qd + g(q),
+      // minus d: what the model does not explain (an unknown payload, friction) is compensated, so the joints
+      // follow the profile whatever the payload and the stop ends within stopTimeBound(). The reference
+      // acceleration over the coming period T (the last cycle's) lands exactly on the profile, also where the
+      // profile ends within the period, so that a joint does not overshoot zero speed.
       const double elapsed = std::max(in.t - stopping_start_t_, 0.0);
       const double period = have_previous_ && in.t > last_cycle_t_ ? in.t - last_cycle_t_ : 0.0;
       const double g = config_.stop_gain;
@@ -449,8 +462,8 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
         const double speed_next = profileSpeed(std::abs(v0), a, g, elapsed + period);
         const double a_ref = period > 0.0 ? direction * (speed_next - speed_ref) / period
                                           : -direction * std::min(a, g * speed_ref);
-        double wanted = a_ref - config_.stop_gain * (qd[i] - direction * speed_ref);
-        wanted = std::clamp(wanted, -2.0 * a, 2.0 * a);
+        const double correction = -config_.stop_tracking_gain * (qd[i] - direction * speed_ref);
+        double wanted = a_ref + std::clamp(correction, -kStopCorrectionLimit * a, kStopCorrectionLimit * a);
         if (wanted * qd[i] > 0.0) wanted = 0.0;
         acceleration_[i] = wanted;
       }
@@ -459,10 +472,16 @@ void SafetySupervisor::cycle(const SupervisorInput& in, Eigen::VectorXd& tau_out
       break;
     }
     case state::kHold: {
-      gravity_ = rmc::dynamics::computeGravity(model_, data_, q);
+      // g(q) + M(q_hold) (hold_kp (q_hold - q) - hold_kd qd) - d: on the model, every joint and every mode of
+      // the arm is a critically damped 20 rad/s (with the defaults) second-order system. (Gains scaled by
+      // M_ii alone leave modes of coupled joints, e.g. panda_joint1 and panda_joint3 when panda_joint2 is at
+      // 0, hundreds of times faster than that: unstable at 1 kHz.)
       for (int i = 0; i < n; ++i) {
-        tau_out[i] = gravity_[i] + hold_stiffness_[i] * (q_hold_[i] - q[i]) - hold_damping_[i] * qd[i] - d[i];
+        hold_acceleration_[i] = config_.hold_kp * (q_hold_[i] - q[i]) - config_.hold_kd * qd[i];
       }
+      tau_out.noalias() = hold_mass_ * hold_acceleration_;
+      tau_out += rmc::dynamics::computeGravity(model_, data_, q);
+      tau_out -= d;
       break;
     }
     default:
@@ -530,7 +549,7 @@ void SafetySupervisor::checkActive(const SupervisorInput& in) {
       return;
     }
   }
-  if (config_.collision_detection && (estimate_given_ ? detector_.running() : observer_.running())) {
+  if (config_.collision_detection && detector_.running()) {
     const Eigen::VectorXd& r = externalTorque();
     int worst = -1;
     double worst_ratio = 1.0;
@@ -569,13 +588,9 @@ void SafetySupervisor::checkActive(const SupervisorInput& in) {
 void SafetySupervisor::captureHold(const Eigen::VectorXd& q) {
   q_hold_ = q;
   hold_capture_pending_ = false;
-  // Gains scaled by the joint's own inertia M_ii(q_hold): hold_kp, hold_kd act as omega^2 and 2 zeta omega
-  // of each joint on its own, so one setting works from a 0.3 kg planar arm to a 20 kg manipulator.
-  const Eigen::MatrixXd& mass_matrix = rmc::dynamics::crba(model_, data_, q);
-  for (int i = 0; i < model_.dof(); ++i) {
-    hold_stiffness_[i] = config_.hold_kp * mass_matrix(i, i);
-    hold_damping_[i] = config_.hold_kd * mass_matrix(i, i);
-  }
+  // The gains act through M(q_hold): hold_kp, hold_kd are omega^2 and 2 zeta omega of every mode, so one
+  // setting works from a 0.3 kg planar arm to a 20 kg manipulator.
+  hold_mass_ = rmc::dynamics::crba(model_, data_, q);
 }
 
 void SafetySupervisor::outputZero(double t, Eigen::VectorXd& tau_out) {

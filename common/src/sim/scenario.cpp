@@ -544,9 +544,9 @@ void readTrajectory(const YAML::Node& node,
   }
 }
 
-// The `safety:` section: nested maps flattened to the keys of rmc::safety::safetySchema() ("collision.threshold",
-// ...) and validated against it. The robot URDF's <safety_controller> soft limits are read here too; problems
-// with them are warnings (the URDF limits still apply).
+// The `safety:` section: nested maps flattened to the keys of rmc::safety::safetySchema()
+// ("collision.threshold", ...) and validated against it. The robot URDF's <safety_controller> soft limits are
+// read here too; problems with them are warnings (the URDF limits still apply).
 void readSafety(const YAML::Node& node, const dyn::Model& model, const std::string& urdf_path, Checker& check,
                 rmc::safety::SafetySettings& settings, std::vector<std::string>& warnings) {
   std::map<std::string, ctl::RawParameter> given;
@@ -559,9 +559,10 @@ void readSafety(const YAML::Node& node, const dyn::Model& model, const std::stri
     for (const char* group : {"collision", "limits"}) {
       const YAML::Node section = node[group];
       if (!section) continue;
+      const bool collision = std::string(group) == "collision";
       const std::vector<std::string> keys =
-          std::string(group) == "collision" ? std::vector<std::string>{"enabled", "threshold", "observer_gain"}
-                                            : std::vector<std::string>{"braking_distance", "margin", "clamp_setpoints"};
+          collision ? std::vector<std::string>{"enabled", "threshold", "observer_gain"}
+                    : std::vector<std::string>{"braking_distance", "margin", "clamp_setpoints"};
       if (!check.map(section, std::string("safety.") + group, keys)) continue;
       for (const std::string& key : keys) {
         if (section[key]) take(section[key], std::string(group) + "." + key);
@@ -770,7 +771,9 @@ Scenario loadFromNode(YAML::Node root,
     }
   }
 
-  if (controller_model) readSafety(root["safety"], *controller_model, s.robot_path, check, s.safety, s.warnings);
+  if (controller_model) {
+    readSafety(root["safety"], *controller_model, s.robot_path, check, s.safety, s.warnings);
+  }
 
   if (!check.errors.empty()) throw ScenarioError(check.errors);
   s.controller_model = std::move(*controller_model);
@@ -842,7 +845,8 @@ Eigen::VectorXd truePlantParameters(const Scenario& scenario) {
 }
 
 rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep) {
-  rmc::safety::SupervisorConfig config = rmc::safety::bridgeSupervisorDefaults(1.0 / scenario.rate_hz, lockstep);
+  rmc::safety::SupervisorConfig config =
+      rmc::safety::bridgeSupervisorDefaults(1.0 / scenario.rate_hz, lockstep);
   rmc::safety::applySafetySettings(scenario.safety, config);
   return config;
 }
@@ -861,13 +865,13 @@ RunRecord runScenario(const Scenario& scenario, const RunOptions& run) {
   }
   const Trajectory trajectory = makeTrajectory(scenario);
   if (!run.supervised) {
-    return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(), closedLoopOptions(scenario),
-                         truePlantParameters(scenario));
+    return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
+                         closedLoopOptions(scenario), truePlantParameters(scenario));
   }
   rmc::safety::SafetySupervisor supervisor(scenario.controller_model, makeSupervisorConfig(scenario));
   supervisor.attachBlackBox(run.black_box);
-  return runSupervisedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(), closedLoopOptions(scenario),
-                           truePlantParameters(scenario), supervisor, run.hooks);
+  return runSupervisedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
+                           closedLoopOptions(scenario), truePlantParameters(scenario), supervisor, run.hooks);
 }
 
 }  // namespace rmc::sim

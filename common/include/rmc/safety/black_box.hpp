@@ -3,9 +3,11 @@
 // an error). The control loop records one sample per cycle and triggers dumps; nothing on that path
 // allocates, locks or touches a file. A trigger fixes the file name at once (so the safety event can name
 // it); the dump covers the `pre_s` before the trigger and the stop itself, up to `post_s` after it, and is
-// completed when the supervisor leaves STOPPING (or post_s has passed, or complete() is called). The
-// completed dump is copied into a second preallocated buffer and written by writePending() on another thread
-// (startWriter() runs one), so the loop never waits for the disk.
+// completed when the supervisor leaves STOPPING (or post_s has passed, or complete() is called). The completed
+// ring is handed to the writer by swapping it with a second preallocated buffer (O(1)) and written by
+// writePending() on another thread (startWriter() runs one), so the loop never waits for the disk. After a
+// hand-over the ring starts empty: a stop less than pre_s after the previous dump has the rows since then
+// (the earlier ones are in the previous file).
 //
 // File: <directory>/<prefix>_<step of the trigger>_<REASON>.csv, one row per cycle, oldest first:
 //   t, step, safety_state, safety_reason, q.i, qd.i, q_d.i, command.i, tau.i, tau_measured.i, tau_ext.i

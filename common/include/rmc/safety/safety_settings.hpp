@@ -6,16 +6,15 @@
 //
 //   safety:
 //     collision:
-//       enabled: true          # momentum-observer collision detection (true / false)
-//       threshold: 20          # [N m] |tau_ext,i| above this -> controlled stop, reason COLLISION; or per
-//       joint observer_gain: 100     # [1/s] K_O, the observer's bandwidth; or per joint
-//     max_tracking_error: 0.2  # [rad] |q_d,i - q_i| above this -> controlled stop, reason TRACKING_ERROR; or
-//     per
-//                              #   joint; absent: not checked
+//       enabled: true           # momentum-observer collision detection (true / false)
+//       threshold: 20           # [N m] |tau_ext,i| above -> controlled stop (COLLISION); or per joint
+//       observer_gain: 100      # [1/s] K_O, the observer's bandwidth; or per joint
+//     max_tracking_error: 0.2   # [rad] |q_d,i - q_i| above -> controlled stop (TRACKING_ERROR); or per
+//                               #   joint; absent: not checked
 //     limits:
-//       braking_distance: true # stop when q + qd T + qd|qd| / (2 a_stop) + tail would pass the limit -
-//       margin margin: 0.01           # [rad] (or per joint) inside the URDF limits (and <safety_controller>
-//       soft limits) clamp_setpoints: true  # setpoints are clamped into [lower + margin, upper - margin]
+//       braking_distance: true  # stop when the stopping point would pass the limit - margin
+//       margin: 0.01            # [rad] (or per joint) inside the URDF (and <safety_controller> soft) limits
+//       clamp_setpoints: true   # setpoints are clamped into [lower + margin, upper - margin]
 #pragma once
 
 #include <Eigen/Core>

@@ -6,25 +6,25 @@
 // and `rmc sim` produce the same torques.
 //
 // States (values = supervisor::k* of messages.hpp):
-//   INIT -> HOLD      on start()                      (REASON_STARTUP)
-//   HOLD -> ACTIVE    a valid command arrives and the supervisor is enabled (REASON_COMMANDS_ARRIVED)
-//   ACTIVE -> STOPPING   command timeout (REASON_COMMAND_DEADLINE_MISSED), controller liveliness lost,
-//                        rejected command (non-finite / out of range / wrong size), position limit (beyond
-//                        it, or the braking distance would pass it), velocity limit, collision (momentum
-//                        observer), tracking error, operator stop request
-//   STOPPING -> HOLD  all |qd_i| <= stop_velocity_tolerance (REASON_STOP_COMPLETE), or the time budget is
-//   spent
-//                     with all |qd_i| <= stop_hold_velocity
-//   STOPPING -> FAULT the budget is spent with a joint still faster than stop_hold_velocity
-//   (REASON_STOP_TIMEOUT) any -> FAULT      e-stop request, driver error (zero torque); FAULT -> HOLD only on
-//   reset request
+//   INIT -> HOLD       on start() (REASON_STARTUP)
+//   HOLD -> ACTIVE     a valid command arrives and the supervisor is enabled (REASON_COMMANDS_ARRIVED)
+//   ACTIVE -> STOPPING command timeout (REASON_COMMAND_DEADLINE_MISSED), controller liveliness lost, rejected
+//                      command (non-finite / out of range / wrong size), position limit (beyond it, or the
+//                      braking distance would pass it), velocity limit, collision (momentum observer),
+//                      tracking error, operator stop request
+//   STOPPING -> HOLD   all |qd_i| <= stop_velocity_tolerance (REASON_STOP_COMPLETE), or the time budget is
+//                      spent with all |qd_i| <= stop_hold_velocity
+//   STOPPING -> FAULT  the budget is spent with a joint faster than stop_hold_velocity (REASON_STOP_TIMEOUT)
+//   any -> FAULT       e-stop request, driver error (zero torque); FAULT -> HOLD only on a reset request
 //
-// Torques (d = the momentum observer's estimate of everything the model does not explain: an unknown payload,
-// friction, a model error; after a collision, the estimate from collision_lookback_steps before the
-// detection, so that the collision itself is not pushed against):
-//   HOLD:     tau = g(q) + hold_kp M_ii (q_hold - q) - hold_kd M_ii qd - d     (q_hold = q when HOLD was
-//   entered) STOPPING: tau = M(q) a + C(q, qd) qd + g(q) - d,  a_i = -clamp(stop_gain qd_i,
-//   +-stop_deceleration_i) ACTIVE:   the command.
+// Torques, with d the estimate of everything the nominal model does not explain (an unknown payload,
+// friction, a model error: the momentum observer of compensation_gain; in the HOLD after a collision, its
+// estimate from collision_lookback_steps before the detection, so that the robot yields to the contact):
+//   HOLD:     g(q) + M(q_hold) (hold_kp (q_hold - q) - hold_kd qd) - d    (q_hold: q when HOLD was entered)
+//   STOPPING: M(q) a + C(q, qd) qd + g(q) - d, each a_i tracking a velocity profile from the joint's speed at
+//             the start of the stop to rest (constant stop_deceleration_i, then an exponential tail at
+//             stop_gain) with the feedback stop_tracking_gain, and never along the joint's motion
+//   ACTIVE:   the command
 // Then, in every state: non-finite -> 0, clamp to +-effort, rate limit (max_torque_rate).
 // Lockstep (`lockstep`): no rate limit, so that a lockstep run reproduces `rmc sim`.
 #pragma once
@@ -50,8 +50,10 @@ struct SupervisorConfig {
   double stop_gain = 50.0;                // [1/s] a = -stop_gain qd, clamped to stop_deceleration
   double stop_velocity_tolerance = 1e-3;  // [rad/s] STOPPING -> HOLD when every |qd_i| is below
   double stop_hold_velocity = 0.05;       // [rad/s] budget spent: HOLD if every |qd_i| is below, else FAULT
-  double hold_kp = 400.0;                 // [N m / rad] HOLD stiffness (scaled by the joint's M_ii): 20 rad/s
-  double hold_kd = 40.0;                  // [N m s / rad] HOLD damping (scaled by the joint's M_ii): critical
+  double stop_tracking_gain = 200.0;      // [1/s] feedback of a joint's velocity onto its stop profile
+  double compensation_gain = 300.0;       // [1/s] observer whose estimate d HOLD and STOPPING compensate
+  double hold_kp = 400.0;                 // [1/s^2] HOLD stiffness, through M(q_hold): 20 rad/s
+  double hold_kd = 40.0;                  // [1/s] HOLD damping, through M(q_hold): critical
   double command_timeout_s = 2e-3;        // no valid command for longer than this in ACTIVE -> STOPPING
   bool check_position_limits = true;      // q outside [lower, upper] (URDF, revolute joints with limits)
   double position_limit_margin = 0.0;     // [rad] tolerance beyond the limits
@@ -125,11 +127,11 @@ class SafetySupervisor {
   const Eigen::VectorXd& effortLimits() const { return effort_; }
   const SupervisorConfig& config() const { return config_; }
   // The estimate of the external joint torques at the last cycle [N m] (zero until the observer runs): the
-  // momentum observer on the scheme's parameter estimate when one is given (SupervisorInput::phi_hat), on the
-  // nominal model otherwise. The collision check uses it.
-  const Eigen::VectorXd& externalTorque() const {
-    return estimate_given_ ? detector_.residual() : observer_.residual();
-  }
+  // momentum observer of observer_gain on the scheme's parameter estimate when one is given
+  // (SupervisorInput::phi_hat), on the nominal model otherwise. The collision check uses it.
+  const Eigen::VectorXd& externalTorque() const { return detector_.residual(); }
+  // d, the torque HOLD and STOPPING subtract (see the top of this file) [N m].
+  const Eigen::VectorXd& compensationTorque() const { return compensation(); }
   // The position window of the braking-distance check and the setpoint clamp: the URDF limits intersected
   // with the soft limits, shrunk by limit_margin (+-inf where a joint has none).
   const Eigen::VectorXd& windowLower() const { return window_lower_; }
@@ -212,18 +214,18 @@ class SafetySupervisor {
   const rmc::dynamics::Model& model_;
   rmc::dynamics::Data data_;
   SupervisorConfig config_;
-  // Two observers: `observer_` on the nominal model, whose estimate d is compensated by HOLD and STOPPING
-  // (their inverse dynamics use the nominal model: d must be the residual of that same model), and
-  // `detector_` on the scheme's current parameter estimate, for collision detection (an adapted model
-  // explains an unknown payload, a collision it does not). Without an estimate only `observer_` runs.
+  // Two observers: `observer_` (compensation_gain) on the nominal model, whose estimate d HOLD and STOPPING
+  // compensate (their inverse dynamics use the nominal model: d must be the residual of that same model), and
+  // `detector_` (observer_gain) on the scheme's current parameter estimate, for collision detection (an
+  // adapted model explains an unknown payload, a collision it does not) and externalTorque().
   MomentumObserver observer_, detector_;
-  bool estimate_given_ = false;
   Eigen::VectorXd effort_, stop_deceleration_, q_hold_, tau_previous_, acceleration_, gravity_;
   Eigen::VectorXd position_lower_, position_upper_, velocity_limit_;  // +-inf where not checked
   Eigen::VectorXd window_lower_, window_upper_;                       // braking check and setpoint clamp
   Eigen::VectorXd collision_threshold_, max_tracking_error_;          // +inf where not checked
   Eigen::VectorXd last_command_;                                      // held between commands in ACTIVE
-  Eigen::VectorXd hold_stiffness_, hold_damping_;  // hold_kp M_ii(q_hold), hold_kd M_ii(q_hold)
+  Eigen::MatrixXd hold_mass_;                                         // M(q_hold)
+  Eigen::VectorXd hold_acceleration_;
   Eigen::MatrixXd residual_history_;  // n x lookback: the observer's estimates of the last cycles
   Eigen::VectorXd frozen_compensation_, speed_floor_, stop_v0_;
   int history_next_ = 0, history_count_ = 0;

@@ -1,18 +1,18 @@
 // The run record of `rmc sim` as CSV, one row per control step, and the summary printed after a run.
 //
 // Columns, in this order (i = joint 0..n-1):
-//   t, q.i, qd.i, q_d.i, qd_d.i, qdd_d.i, tau.i   always (tau = torque applied over [t_k, t_k+1))
-//   V                                           always (the scheme's Lyapunov function; nan where none)
-//   phi_hat.k, delta_hat.k                      only when the scheme's estimate has them (sizes from the first
-//                                               row's Estimate: 10 n and 3 for the chapter's schemes)
-//   epsilon                                     always (nan unless the estimate has delta_hat)
-//   d_hat.i                                     only when the estimate has a disturbance estimate (n)
-//   saturated                                   always (0/1: law saturation, supervisor or plant effort clamp)
-//   safety_state, safety_reason                 always: the supervisor's state after step k (INIT, HOLD, ACTIVE,
-//                                               STOPPING, FAULT) and why it is not ACTIVE (NONE, COLLISION,
-//                                               POSITION_LIMIT, ...: rmc::safety::reasonName); UNKNOWN in a
-//                                               record without them
-//   tau_ext.i                                   always: the momentum observer's external torque estimate [N m]
+//   t, q.i, qd.i, q_d.i, qd_d.i, qdd_d.i, tau.i  always (tau = torque applied over [t_k, t_k+1))
+//   V                          always (the scheme's Lyapunov function; nan where none)
+//   phi_hat.k, delta_hat.k     only when the scheme's estimate has them (sizes from the first row's Estimate:
+//                              10 n and 3 for the chapter's schemes)
+//   epsilon                    always (nan unless the estimate has delta_hat)
+//   d_hat.i                    only when the estimate has a disturbance estimate (n)
+//   saturated                  always (0/1: law saturation, supervisor or plant effort clamp)
+//   safety_state               always: the supervisor's state after step k (INIT, HOLD, ACTIVE, STOPPING,
+//                              FAULT)
+//   safety_reason              always: why it is not ACTIVE (NONE, COLLISION, POSITION_LIMIT, ...:
+//                              rmc::safety::reasonName); both UNKNOWN in a record without them
+//   tau_ext.i                  always: the momentum observer's estimate of the external torques [N m]
 // Numbers are written at full round-trip precision (std::to_chars: the shortest text that reads back to the
 // same double, bit-exactly); NaN is written as "nan", infinities as "inf" / "-inf".
 #pragma once

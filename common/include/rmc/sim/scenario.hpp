@@ -94,7 +94,8 @@ ClosedLoopOptions closedLoopOptions(const Scenario& scenario);
 Eigen::VectorXd truePlantParameters(const Scenario& scenario);
 
 // The supervisor's configuration for this scenario: the bridge's defaults (rmc::safety::
-// bridgeSupervisorDefaults at 1 / rate_hz) and the scenario's `safety:` settings. `rmc sim` uses lockstep = true.
+// bridgeSupervisorDefaults at 1 / rate_hz) and the scenario's `safety:` settings. `rmc sim` uses
+// lockstep = true.
 rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep = true);
 
 struct RunOptions {
@@ -103,9 +104,9 @@ struct RunOptions {
   rmc::safety::BlackBox* black_box = nullptr;   // attached to the supervisor when given
 };
 
-// Builds the scheme's control (and estimation) law from the scenario and runs the closed loop, with the safety
-// supervisor between the law and the plant (runSupervisedLoop) unless options.supervised is false. The
-// factories' configuration-time checks throw std::exception with their message.
+// Builds the scheme's control (and estimation) law from the scenario and runs the closed loop, with the
+// safety supervisor between the law and the plant (runSupervisedLoop) unless options.supervised is false.
+// The factories' configuration-time checks throw std::exception with their message.
 RunRecord runScenario(const Scenario& scenario);
 RunRecord runScenario(const Scenario& scenario, const RunOptions& options);
 
