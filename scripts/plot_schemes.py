@@ -44,8 +44,11 @@ def read_run(path):
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = next(reader)
-        rows = [[float(x) for x in row] for row in reader]
+        # Numbers only in the columns read here (safety_state and safety_reason are names).
+        rows = list(reader)
     col = {name: i for i, name in enumerate(header)}
+    numeric = {i for name, i in col.items() if name not in ("safety_state", "safety_reason")}
+    rows = [[float(x) if i in numeric else x for i, x in enumerate(row)] for row in rows]
     n = sum(1 for name in header if name.startswith("q.") and name[2:].isdigit())
     t, error, tau_max, saturated = [], [], [], 0
     for row in rows:

@@ -148,11 +148,18 @@ TEST(SafetySupervisor, CheckCommandReportsReasonJointValueLimit) {
 
 // 10^4 cycles of garbage: the output is always finite and within the effort limits, and every rejected command
 // raises an event with its reason and joint.
-void fuzz(bool lockstep, std::uint32_t seed) {
+void fuzz(bool lockstep, std::uint32_t seed, bool every_check = false) {
   const rmc::dynamics::Model model = loadRobot("panda");
   SupervisorConfig config;
   config.lockstep = lockstep;
   config.max_torque_rate = lockstep ? 0.0 : 2000.0;
+  if (every_check) {   // the `safety:` checks too: collision, braking distance, tracking error
+    config.collision_detection = true;
+    config.collision_threshold = Eigen::VectorXd::Constant(7, 10.0);
+    config.braking_distance_check = true;
+    config.limit_margin = Eigen::VectorXd::Constant(7, 0.01);
+    config.max_tracking_error = Eigen::VectorXd::Constant(7, 0.25);
+  }
   SafetySupervisor supervisor(model, config);
   const Eigen::VectorXd effort = supervisor.effortLimits();
   const int n = model.dof();
@@ -217,7 +224,23 @@ void fuzz(bool lockstep, std::uint32_t seed) {
         accepted = &command;
       }
     }
-    supervisor.cycle(t, k, q, qd, accepted, tau);
+    if (every_check) {
+      Eigen::VectorXd q_d = pandaHome(), phi = Eigen::VectorXd::Constant(70, 0.1 * unit(random));
+      if (kind_of(random) == 0) phi[joint_of(random)] = garbage[k % 3];   // a broken estimate is ignored
+      rmc::safety::SupervisorInput in;
+      in.t = t;
+      in.step = k;
+      in.q = &q;
+      in.qd = &qd;
+      in.command = accepted;
+      in.q_d = &q_d;
+      in.phi_hat = kind_of(random) < 10 ? &phi : nullptr;
+      const Eigen::VectorXd previous = tau;
+      in.tau_measured = &previous;
+      supervisor.cycle(in, tau);
+    } else {
+      supervisor.cycle(t, k, q, qd, accepted, tau);
+    }
     expectBounded(tau, effort, "cycle " + std::to_string(k));
     clamped += supervisor.lastCycleClamped();
     if (straight_into_cycle && !bad_measurement && (expected_reason == reason::kCommandNonFinite ||
@@ -245,6 +268,7 @@ void fuzz(bool lockstep, std::uint32_t seed) {
 
 TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedRateLimited) { fuzz(false, 12345u); }
 TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedLockstep) { fuzz(true, 777u); }
+TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedWithEverySafetyCheck) { fuzz(false, 4242u, true); }
 
 // Puts a fresh supervisor into ACTIVE at t = 0 with a zero-velocity measurement at q.
 void activate(SafetySupervisor& supervisor, const Eigen::VectorXd& q, const Eigen::VectorXd& command,

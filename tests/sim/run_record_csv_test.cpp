@@ -1,5 +1,5 @@
-// The run record CSV: column names and order, optional estimate columns, round-trip precision, and the
-// summary.
+// The run record CSV: column names and order, optional estimate columns, the safety columns, round-trip
+// precision, and the summary.
 #include "rmc/sim/run_record_csv.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "rmc/transport/messages.hpp"
 
 namespace {
 
@@ -33,6 +35,10 @@ RunRecord makeRecord(int n, int rows, int phi = 0, int delta = 0, int d = 0) {
     r.d_hat.push_back(Eigen::VectorXd::Constant(d, -0.5));
     r.epsilon.push_back(delta ? 1e-300 : std::numeric_limits<double>::quiet_NaN());
     r.saturated.push_back(k % 2);
+    // Supervised: ACTIVE, then a collision stop from step 3 on.
+    r.safety_state.push_back(k < 3 ? rmc::transport::supervisor::kActive : rmc::transport::supervisor::kStopping);
+    r.safety_reason.push_back(k < 3 ? rmc::transport::reason::kNone : rmc::transport::reason::kCollision);
+    r.tau_ext.push_back(Eigen::VectorXd::Constant(n, 0.25 * k));
   }
   return r;
 }
@@ -51,15 +57,17 @@ std::vector<std::vector<std::string>> parse(const std::string& text) {
 
 TEST(RunRecordCsv, HeaderWithoutEstimatesHasTheFixedColumnsOnly) {
   const std::vector<std::string> header = rmc::sim::runRecordCsvHeader(makeRecord(2, 1));
-  const std::vector<std::string> expected{"t",     "q.0",    "q.1",     "qd.0",     "qd.1",    "q_d.0",
-                                          "q_d.1", "qd_d.0", "qd_d.1",  "qdd_d.0",  "qdd_d.1", "tau.0",
-                                          "tau.1", "V",      "epsilon", "saturated"};
+  // The safety columns come last, so that every column before them keeps its position.
+  const std::vector<std::string> expected{
+      "t",     "q.0",     "q.1",       "qd.0",         "qd.1",          "q_d.0",    "q_d.1",   "qd_d.0",
+      "qd_d.1", "qdd_d.0", "qdd_d.1",  "tau.0",        "tau.1",         "V",        "epsilon", "saturated",
+      "safety_state", "safety_reason", "tau_ext.0", "tau_ext.1"};
   EXPECT_EQ(header, expected);
 }
 
 TEST(RunRecordCsv, EstimateColumnsAppearWithTheEstimatesSizes) {
   const std::vector<std::string> header = rmc::sim::runRecordCsvHeader(makeRecord(2, 1, 20, 3, 2));
-  ASSERT_EQ(header.size(), 16u + 20u + 3u + 2u);
+  ASSERT_EQ(header.size(), 16u + 20u + 3u + 2u + 4u);
   EXPECT_EQ(header[13], "V");
   EXPECT_EQ(header[14], "phi_hat.0");
   EXPECT_EQ(header[33], "phi_hat.19");
@@ -68,7 +76,9 @@ TEST(RunRecordCsv, EstimateColumnsAppearWithTheEstimatesSizes) {
   EXPECT_EQ(header[37], "epsilon");
   EXPECT_EQ(header[38], "d_hat.0");
   EXPECT_EQ(header[39], "d_hat.1");
-  EXPECT_EQ(header.back(), "saturated");
+  EXPECT_EQ(header[40], "saturated");
+  EXPECT_EQ(header[41], "safety_state");
+  EXPECT_EQ(header.back(), "tau_ext.1");
 }
 
 TEST(RunRecordCsv, OneRowPerStepAndNumbersReadBackBitExactly) {
@@ -92,6 +102,9 @@ TEST(RunRecordCsv, OneRowPerStepAndNumbersReadBackBitExactly) {
     EXPECT_EQ(std::strtod(row[column("epsilon")].c_str(), nullptr), 1e-300);
     EXPECT_EQ(std::strtod(row[column("d_hat.2")].c_str(), nullptr), -0.5);
     EXPECT_EQ(row[column("saturated")], k % 2 ? "1" : "0");
+    EXPECT_EQ(row[column("safety_state")], k < 3 ? "ACTIVE" : "STOPPING");
+    EXPECT_EQ(row[column("safety_reason")], k < 3 ? "NONE" : "COLLISION");
+    EXPECT_EQ(std::strtod(row[column("tau_ext.2")].c_str(), nullptr), 0.25 * static_cast<double>(k));
     if (k == 0) {
       EXPECT_EQ(row[column("V")], "nan");
     } else {
@@ -104,7 +117,43 @@ TEST(RunRecordCsv, SchemesWithoutBoundEstimatesWriteNanEpsilon) {
   std::ostringstream out;
   rmc::sim::writeRunRecordCsv(out, makeRecord(1, 2));
   const auto rows = parse(out.str());
-  EXPECT_EQ(rows[1][rows[0].size() - 2], "nan");
+  const auto& header = rows[0];
+  const auto epsilon = std::find(header.begin(), header.end(), "epsilon") - header.begin();
+  EXPECT_EQ(rows[1][static_cast<std::size_t>(epsilon)], "nan");
+}
+
+TEST(RunRecordCsv, ARecordWithoutSafetyDataWritesUnknownAndNan) {
+  RunRecord record = makeRecord(2, 2);
+  record.safety_state.clear();
+  record.safety_reason.clear();
+  record.tau_ext.clear();
+  std::ostringstream out;
+  rmc::sim::writeRunRecordCsv(out, record);
+  const auto rows = parse(out.str());
+  ASSERT_EQ(rows[1].size(), rows[0].size());
+  EXPECT_EQ(rows[1][rows[0].size() - 4], "UNKNOWN");
+  EXPECT_EQ(rows[1][rows[0].size() - 3], "UNKNOWN");
+  EXPECT_EQ(rows[1].back(), "nan");
+}
+
+TEST(RunRecordCsv, EveryStateAndReasonHasItsUpperCaseName) {
+  namespace sv = rmc::transport::supervisor;
+  namespace reason = rmc::transport::reason;
+  EXPECT_STREQ(rmc::safety::stateName(sv::kInit), "INIT");
+  EXPECT_STREQ(rmc::safety::stateName(sv::kHold), "HOLD");
+  EXPECT_STREQ(rmc::safety::stateName(sv::kActive), "ACTIVE");
+  EXPECT_STREQ(rmc::safety::stateName(sv::kStopping), "STOPPING");
+  EXPECT_STREQ(rmc::safety::stateName(sv::kFault), "FAULT");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kNone), "NONE");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kCollision), "COLLISION");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kPositionLimit), "POSITION_LIMIT");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kVelocityLimit), "VELOCITY_LIMIT");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kTrackingError), "TRACKING_ERROR");
+  EXPECT_STREQ(rmc::safety::reasonName(reason::kCommandDeadlineMissed), "COMMAND_DEADLINE_MISSED");
+  // Every reason code up to the last one has a name (as the lower-case one of messages.cpp, upper case).
+  for (std::uint16_t r = 0; r <= reason::kStopSpeedIncrease; ++r) {
+    EXPECT_STRNE(rmc::safety::reasonName(r), "UNKNOWN") << r;
+  }
 }
 
 TEST(RunRecordCsv, WritingToAnUnwritablePathThrows) {

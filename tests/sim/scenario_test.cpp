@@ -388,9 +388,9 @@ TEST(ScenarioRun, OneRowPerControlStepAndTheLoopConverges) {
   const rmc::sim::RunSummary summary = rmc::sim::summarizeRunRecord(record);
   EXPECT_NEAR(summary.max_error, (s.trajectory.target - s.initial_q).norm(), 1e-12);
   EXPECT_LT(summary.final_error, 1e-2 * summary.max_error);
-  // Without an estimation law the optional columns are absent.
+  // Without an estimation law the optional columns are absent (the safety columns: state, reason, tau_ext.i).
   const std::vector<std::string> header = rmc::sim::runRecordCsvHeader(record);
-  EXPECT_EQ(header.size(), 1u + 6u * 2u + 3u);
+  EXPECT_EQ(header.size(), 1u + 6u * 2u + 3u + 2u + 2u);
 }
 
 TEST(ScenarioRun, PayloadAndDisturbanceReachThePlantOnly) {

@@ -47,8 +47,9 @@ BlackBox::BlackBox(int dof, BlackBoxConfig config) : config_(std::move(config)),
                                 "\": not a directory and cannot be created" +
                                 (ec ? " (" + ec.message() + ")" : std::string()));
   }
-  post_steps_ = static_cast<int>(std::ceil(config_.post_s / config_.period_s));
-  capacity_ = static_cast<int>(std::ceil(config_.pre_s / config_.period_s)) + post_steps_ + 1;
+  // Whole cycles (1e-9: 0.1 s / 1 ms is 100 cycles, not 101 by rounding).
+  post_steps_ = static_cast<int>(std::ceil(config_.post_s / config_.period_s - 1e-9));
+  capacity_ = static_cast<int>(std::ceil(config_.pre_s / config_.period_s - 1e-9)) + post_steps_ + 1;
   allocate(buffers_[0]);
   allocate(buffers_[1]);
 }

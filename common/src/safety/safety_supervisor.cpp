@@ -834,6 +834,8 @@ const char* reasonName(std::uint16_t value) {
       return "TRACKING_ERROR";
     case reason::kStopTimeout:
       return "STOP_TIMEOUT";
+    case reason::kStopSpeedIncrease:
+      return "STOP_SPEED_INCREASE";
   }
   return "UNKNOWN";
 }
