@@ -832,6 +832,12 @@ const char* reasonName(std::uint16_t value) {
       return "COLLISION";
     case reason::kTrackingError:
       return "TRACKING_ERROR";
+    case reason::kControllerFault:
+      return "CONTROLLER_FAULT";
+    case reason::kControllerChanged:
+      return "CONTROLLER_CHANGED";
+    case reason::kRejectedPeer:
+      return "REJECTED_PEER";
     case reason::kStopTimeout:
       return "STOP_TIMEOUT";
     case reason::kStopSpeedIncrease:

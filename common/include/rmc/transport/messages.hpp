@@ -122,17 +122,20 @@ inline constexpr std::uint16_t kNone = 0, kStartup = 1, kCommandsArrived = 2, kC
                                kControllerLivelinessLost = 4, kCommandNonFinite = 5, kCommandOutOfRange = 6,
                                kCommandStale = 7, kPositionLimit = 8, kVelocityLimit = 9, kEstop = 10,
                                kDriverError = 11, kStopComplete = 12, kReset = 13, kOperatorRequest = 14,
-                               kShutdown = 15;
-// Added for issue 13 (collision, tracking-error limit, stop time monitoring); their names are in
-// rmc::safety::reasonName until messages.cpp and the IDL's REASON_* constants list them too. kStopTimeout: a
-// controlled stop that did not bring the robot to rest within its time budget (-> FAULT); kStopSpeedIncrease:
-// a warning (no transition), a joint became faster during a controlled stop.
-inline constexpr std::uint16_t kCollision = 16, kTrackingError = 17, kStopTimeout = 18, kStopSpeedIncrease = 19;
+                               kShutdown = 15, kCollision = 16, kTrackingError = 17, kControllerFault = 18,
+                               kControllerChanged = 19, kRejectedPeer = 20;
 const char* name(std::uint16_t reason);
 }  // namespace reason
 namespace request {
 inline constexpr std::uint8_t kEstop = 1, kStop = 2, kReset = 3, kEnable = 4;
 }
+namespace reason {
+// The supervisor's stop time monitoring (issue 10 A2; names in rmc::safety::reasonName until messages.cpp and
+// the IDL's REASON_* list them): kStopTimeout, a controlled stop that did not bring the robot to rest within
+// its time budget (-> FAULT); kStopSpeedIncrease, a warning (no transition): a joint became faster during a
+// controlled stop.
+inline constexpr std::uint16_t kStopTimeout = 21, kStopSpeedIncrease = 22;
+}  // namespace reason
 
 // ---- field lists (X(type, name)), in IDL order -------------------------------------------------------------
 #define RMC_JOINT_STATE_FIELDS(X)                                                                        \
