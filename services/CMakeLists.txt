@@ -1,9 +1,12 @@
-# Bridge core: the driver interface and the plugin loader (transport-free); the safety supervisor is rmc::safety.
+# Bridge core: the driver interface, the plugin loader and the safety supervisor (transport-free).
 file(GLOB RMC_BRIDGE_CORE_SOURCES CONFIGURE_DEPENDS bridge/src/*.cpp)
 add_library(rmc_bridge_core ${RMC_BRIDGE_CORE_SOURCES})
 target_include_directories(rmc_bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bridge/include)
-target_link_libraries(rmc_bridge_core PUBLIC rmc::safety rmc::dynamics PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
+target_link_libraries(rmc_bridge_core PUBLIC rmc::dynamics PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
 target_compile_definitions(rmc_bridge_core PRIVATE RMC_DRIVER_DIR="${CMAKE_LIBRARY_OUTPUT_DIRECTORY}")
+
+# The safety supervisor is rmc::safety (common/): rmc sim runs the same class.
+target_link_libraries(rmc_bridge_core PUBLIC rmc::safety)
 
 # Driver plugins: build/lib/librmc_driver_<name>.so
 add_library(rmc_driver_sim MODULE drivers/sim/sim_driver.cpp)
