@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -143,22 +145,30 @@ class Reader {
     return true;
   }
 
-  bool number(const YAML::Node& map, const std::string& path, const std::string& key, double& out, double low) {
+  // A finite number above `low` (exclusive).
+  bool positiveNumber(
+      const YAML::Node& map, const std::string& path, const std::string& key, double& out, double low) {
     const YAML::Node node = map[key];
     if (!node) return false;
+    const std::string expected = "expected a finite number > " + shownNumber(low) + ", got " + shown(node);
     try {
       if (!node.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
       const double value = node.as<double>();
-      if (!(value >= low)) {
-        error(join(path, key), "expected a number >= " + std::to_string(low) + ", got " + shown(node));
+      if (!(std::isfinite(value) && value > low)) {
+        error(join(path, key), expected);
         return false;
       }
       out = value;
       return true;
     } catch (const YAML::Exception&) {
-      error(join(path, key), "expected a number >= " + std::to_string(low) + ", got " + shown(node));
+      error(join(path, key), expected);
       return false;
     }
+  }
+  static std::string shownNumber(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
   }
 
   bool boolean(const YAML::Node& map, const std::string& path, const std::string& key, bool& out) {
@@ -293,7 +303,7 @@ Manifest loadManifest(const std::string& path) {
     for (std::size_t i = 0; i < m.overrides.size(); ++i)
       if (m.overrides[i].find('=') == std::string::npos)
         r.error("overrides[" + std::to_string(i) + "]", "expected key.path=value, got \"" + m.overrides[i] + "\"");
-  r.number(root, "", "duration_s", m.duration_s, 0.0);
+  r.positiveNumber(root, "", "duration_s", m.duration_s, 0.0);
   std::string mode = "realtime";
   r.oneOf(root, "", "mode", mode, {"lockstep", "realtime"});
   m.lockstep = mode == "lockstep";
@@ -407,11 +417,11 @@ Manifest loadManifest(const std::string& path) {
   };
   if (!services) {
     r.error("services", "required: a map with bridge, trajectory, controller (and estimator, recorder)");
-  } else if (r.checkMap(services, "services", {"bridge", "trajectory", "estimator", "controller", "recorder"})) {
-    for (const char* service : {"bridge", "trajectory", "estimator"}) {
+  } else if (r.checkMap(services, "services", {"bridge", "trajectory", "estimator", "controller", "recorder", "ros2"})) {
+    for (const char* service : {"bridge", "trajectory", "estimator", "ros2"}) {   // ros2: the ROS 2 mirror (optional)
       const YAML::Node node = services[service];
       if (!node) {
-        if (std::string(service) != "estimator")
+        if (std::string(service) != "estimator" && std::string(service) != "ros2")
           r.error(std::string("services.") + service, "required: where and how the " + std::string(service) + " runs");
         continue;
       }
@@ -422,6 +432,11 @@ Manifest loadManifest(const std::string& path) {
       r.error("services.controller", "required: a map (one controller) or a list of maps (hot standby)");
     } else if (controllers.IsSequence()) {
       if (controllers.size() == 0) r.error("services.controller", "expected at least one controller");
+      if (controllers.size() > 16)
+        r.error("services.controller",
+                "expected at most 16 controllers (the bridge binds at most 16 controller "
+                "ids), got " +
+                    std::to_string(controllers.size()));
       std::set<std::string> names;
       for (std::size_t i = 0; i < controllers.size(); ++i) {
         const std::string where = "services.controller[" + std::to_string(i) + "]";

@@ -46,6 +46,36 @@ add_library(rmc::sim ALIAS rmc_sim)
 target_include_directories(rmc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rmc_sim PUBLIC rmc::safety rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
 
+# Real-time process set-up (priority, mlockall, affinity) in one place.
+add_library(rmc_rt src/rt/realtime.cpp)
+add_library(rmc::rt ALIAS rmc_rt)
+target_include_directories(rmc_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(Threads REQUIRED)
+target_link_libraries(rmc_rt PRIVATE rmc_warnings Threads::Threads)
+# Plant engine "mujoco" (docs/sim.md "Plant engines"): Debian's libmujoco-dev 2.2. Found by path: the package's
+# CMake config names an include folder that does not exist (/usr/include/libqhull_r), which CMake rejects.
+# RMC_MUJOCO_ENABLED (internal) tells tests/ whether the engine is built.
+option(RMC_WITH_MUJOCO "Build the MuJoCo plant engine when libmujoco-dev is installed" ON)
+set(RMC_MUJOCO_ENABLED OFF CACHE INTERNAL "")
+if(RMC_WITH_MUJOCO)
+  find_path(RMC_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  find_library(RMC_MUJOCO_LIBRARY mujoco)
+  if(RMC_MUJOCO_INCLUDE_DIR AND RMC_MUJOCO_LIBRARY)
+    message(STATUS "MuJoCo plant engine: ${RMC_MUJOCO_LIBRARY}")
+    set(RMC_MUJOCO_ENABLED ON CACHE INTERNAL "")
+  else()
+    message(WARNING "libmujoco-dev not found: building without the MuJoCo plant engine (scripts/setup.sh installs it)")
+  endif()
+endif()
+if(RMC_MUJOCO_ENABLED)
+  target_sources(rmc_sim PRIVATE src/sim/mujoco/mujoco_plant_engine.cpp)
+  target_include_directories(rmc_sim SYSTEM PRIVATE ${RMC_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(rmc_sim PRIVATE ${RMC_MUJOCO_LIBRARY} tinyxml2::tinyxml2)
+  target_compile_definitions(rmc_sim PUBLIC RMC_WITH_MUJOCO=1)
+else()
+  target_compile_definitions(rmc_sim PUBLIC RMC_WITH_MUJOCO=0)
+endif()
+
 # Transport: the interface, the QoS table and the in-process backend (no vendor code).
 add_library(rmc_transport
   src/transport/messages.cpp
@@ -80,4 +110,26 @@ endif()
 if(RMC_WITH_CYCLONEDDS)
   target_link_libraries(rmc_transport_all PRIVATE rmc_transport_cyclonedds)
   target_compile_definitions(rmc_transport_all PRIVATE RMC_WITH_CYCLONEDDS=1)
+endif()
+
+# ROS 2 message codecs and schemas, rmc's plain-CDR codec, MCAP (no vendor code): rmc-ros2, rmc record, replay
+# and view (issue 15; docs/ros2.md).
+file(GLOB RMC_ROS2_SOURCES CONFIGURE_DEPENDS src/ros2/*.cpp src/mcap/*.cpp)
+add_library(rmc_ros2 ${RMC_ROS2_SOURCES})
+add_library(rmc::ros2 ALIAS rmc_ros2)
+target_link_libraries(rmc_ros2 PUBLIC rmc_transport PRIVATE rmc_warnings)
+
+# Serialized-sample DDS endpoints on both vendors (rmc/raw_dds/raw_dds.hpp): vendor code, like the backends.
+add_library(rmc_raw_dds src/raw_dds/serialized_factory.cpp)
+add_library(rmc::raw_dds ALIAS rmc_raw_dds)
+target_link_libraries(rmc_raw_dds PUBLIC rmc_transport PRIVATE rmc_warnings)
+if(RMC_WITH_FASTDDS)
+  target_sources(rmc_raw_dds PRIVATE src/raw_dds/fastdds_serialized.cpp)
+  target_link_libraries(rmc_raw_dds PRIVATE fastrtps fastcdr)
+  target_compile_definitions(rmc_raw_dds PRIVATE RMC_WITH_FASTDDS=1)
+endif()
+if(RMC_WITH_CYCLONEDDS)
+  target_sources(rmc_raw_dds PRIVATE src/raw_dds/cyclonedds_serialized.cpp)
+  target_link_libraries(rmc_raw_dds PRIVATE rmc_msgs_cyclone rmc_ros2_msgs_cyclone CycloneDDS::ddsc)
+  target_compile_definitions(rmc_raw_dds PRIVATE RMC_WITH_CYCLONEDDS=1)
 endif()

@@ -17,10 +17,22 @@ endfunction()
 rmc_add_gtest(rmc_test_dynamics
   dynamics/identities_test.cpp
   dynamics/urdf_model_builder_test.cpp
+  dynamics/urdf_validation_test.cpp
   dynamics/inertial_parameters_test.cpp
   dynamics/kinematics_test.cpp
   math/sincos_test.cpp)
 target_link_libraries(rmc_test_dynamics PRIVATE rmc_test_support)
+target_link_libraries(rmc_test_dynamics PRIVATE tinyxml2::tinyxml2)   # urdf_validation_test edits real URDFs
+
+# Seeded URDF loader fuzzing, bounded in cases and time (label fuzz).
+add_executable(rmc_test_urdf_fuzz dynamics/urdf_fuzz_test.cpp)
+target_link_libraries(rmc_test_urdf_fuzz PRIVATE rmc::dynamics rmc_warnings tinyxml2::tinyxml2
+                      GTest::gtest GTest::gtest_main)
+target_include_directories(rmc_test_urdf_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(rmc_test_urdf_fuzz PRIVATE ${RMC_TEST_DEFINITIONS})
+gtest_discover_tests(rmc_test_urdf_fuzz DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 300 LABELS fuzz)
 
 rmc_add_gtest(rmc_test_kdl dynamics/kdl_agreement_test.cpp)
 target_link_libraries(rmc_test_kdl PRIVATE rmc_test_support)
@@ -32,6 +44,10 @@ target_link_libraries(rmc_test_allocation PRIVATE rmc_test_support)
 rmc_add_gtest(rmc_test_cli cli/dynamics_cli_test.cpp)
 target_link_libraries(rmc_test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(rmc_test_cli rmc)
+
+# Refused flag values and messages of rmc launch / topic / safety (no DDS participant; issue 10, items 12-16).
+rmc_add_gtest(rmc_test_launch_flags cli/launch_flags_test.cpp)
+add_dependencies(rmc_test_launch_flags rmc)
 
 # Control schemes and the single-process simulation: every *_test.cpp of the folder (one file per scheme group).
 file(GLOB RMC_CONTROL_TESTS CONFIGURE_DEPENDS control/*_test.cpp)
@@ -50,6 +66,16 @@ if(RMC_SIM_TESTS)
   target_link_libraries(rmc_test_sim PRIVATE rmc::control rmc::sim nlohmann_json::nlohmann_json)
   add_dependencies(rmc_test_sim rmc)
 endif()
+
+# The services' cores (fault logic with an injected clock, no DDS): controller, estimator, trajectory, bridge.
+file(GLOB RMC_CORE_TESTS CONFIGURE_DEPENDS core/*_test.cpp)
+rmc_add_gtest(rmc_test_core ${RMC_CORE_TESTS})
+target_link_libraries(rmc_test_core PRIVATE rmc_service_core rmc_bridge_core rmc::sim)
+target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
+
+# The recorder of `rmc launch` without DDS (services/recorder: RecordAssembler).
+rmc_add_gtest(rmc_test_recorder recorder/record_assembler_test.cpp)
+target_link_libraries(rmc_test_recorder PRIVATE rmc_service_common)
 
 # Transport backends (one binary per vendor, plus the cross-vendor and in-process tests). Each DDS test uses a
 # domain id of its own (see tests/transport/README.md) so that tests can run in parallel.
@@ -164,8 +190,18 @@ target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings 
 target_compile_definitions(rmc_test_realtime PRIVATE ${RMC_TEST_DEFINITIONS})
 target_include_directories(rmc_test_realtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
-gtest_discover_tests(rmc_test_realtime DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess" FIXTURES_REQUIRED dds_shm)
+# One ctest case per test and vendor (gtest_discover_tests keeps only the first item of a LABELS list). The
+# services run SCHED_FIFO (RMC_RT_PRIORITY, as `rmc launch` makes them by default where allowed); label realtime.
+foreach(case KillControllerStopsWithinBoundAndRestartResumesWithoutJump HotStandbyTakesOverWithoutAStop
+             GarbageIsRejectedAndNeverReachesTheDriver GoalsOutsideTheJointLimitsAreRefusedAndValidGoalsAreFollowed
+             RepeatedKillOfTheControllerLeavesTheBridgeRunning)
+  foreach(vendor cyclonedds fastdds)
+    add_test(NAME dds.realtime.${case}.${vendor}
+             COMMAND rmc_test_realtime --gtest_filter=Vendors/RealTime.${case}/${vendor})
+    set_tests_properties(dds.realtime.${case}.${vendor} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+                         LABELS "dds;multiprocess;realtime" FIXTURES_REQUIRED dds_shm ENVIRONMENT "RMC_RT_PRIORITY=40")
+  endforeach()
+endforeach()
 
 # ---- netns (helper N) begin
 # Two-host tests in network namespaces (robot, workstation) joined by a veth pair; network faults (label netns).
@@ -221,6 +257,15 @@ set_tests_properties(deploy.two_launches PROPERTIES LABELS "deploy;dds;multiproc
 add_test(NAME deploy.install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(deploy.install PROPERTIES LABELS "deploy;dds" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
                      FIXTURES_REQUIRED dds_shm)
+# The record covers every fault (issue 13, part 5): kill -9 of the controller in real time, the record reaches the
+# end of the bridge's run and the launch fails naming it. Domain 81, the services at SCHED_FIFO 40 where allowed.
+add_executable(rmc_test_launch_fault_record deploy/launch_fault_record_test.cpp)
+target_link_libraries(rmc_test_launch_fault_record PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_launch_fault_record PRIVATE ${RMC_TEST_DEFINITIONS})
+add_dependencies(rmc_test_launch_fault_record rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+gtest_discover_tests(rmc_test_launch_fault_record DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "dds;multiprocess;realtime" ENVIRONMENT "RMC_RT_PRIORITY=40"
+             FIXTURES_REQUIRED dds_shm)
 # ---- deploy (helper L) end
 
 # rmc safety stop / enable against a running real-time system, in a network namespace of its own.
@@ -231,3 +276,29 @@ foreach(vendor cyclonedds fastdds)
   set_tests_properties(cli.safety.${vendor} PROPERTIES LABELS "cli;dds;multiprocess" TIMEOUT 120 RUN_SERIAL TRUE
                        SKIP_RETURN_CODE 77 FIXTURES_REQUIRED dds_shm)
 endforeach()
+
+# ---- ros2 / mcap / view (issue 15) begin
+# ROS 2 layouts and the rmc-ros2 mirror, MCAP recording and replay, the live view (docs/ros2.md).
+add_subdirectory(ros2)
+add_subdirectory(mcap)
+add_subdirectory(view)
+# ---- ros2 / mcap / view (issue 15) end
+# The MuJoCo plant engine (docs/sim.md "Plant engines"): its model against rmc's, the closed-loop claims on both
+# engines, and its step without allocation (its own binary: it replaces malloc).
+if(RMC_MUJOCO_ENABLED)
+  rmc_add_gtest(rmc_test_mujoco sim/mujoco/mujoco_model_test.cpp sim/mujoco/mujoco_closed_loop_test.cpp
+                sim/mujoco/mujoco_sim_driver_test.cpp)
+  target_link_libraries(rmc_test_mujoco PRIVATE rmc::control rmc::sim rmc_bridge_core)
+  add_dependencies(rmc_test_mujoco rmc_driver_sim)
+  rmc_add_gtest(rmc_test_mujoco_allocation sim/mujoco/mujoco_no_allocation_test.cpp)
+  target_link_libraries(rmc_test_mujoco_allocation PRIVATE rmc::control rmc::sim rmc_test_support)
+  # `rmc launch --lockstep` honours plant.engine through the sim driver: its CSV equals `rmc sim`'s (DDS domain 60).
+  add_test(NAME dds.lockstep.computed_torque.panda.mujoco
+    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
+            -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_computed_torque.yaml
+            "-DLAUNCH_ARGS=--domain;60;--loopback;--dds;cyclonedds" "-DSETS=plant.engine=mujoco"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/computed_torque.panda.mujoco
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/compare_lockstep.cmake)
+  set_tests_properties(dds.lockstep.computed_torque.panda.mujoco PROPERTIES LABELS "dds;multiprocess" TIMEOUT 300
+                       FIXTURES_REQUIRED dds_shm)
+endif()
