@@ -35,6 +35,7 @@
 #include "rmc/bridge/driver.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/sim/scenario.hpp"
 
 namespace rmc::services {
 namespace {
@@ -70,19 +71,11 @@ void nameList(const YAML::Node& value, const std::string& where, std::vector<std
 
 br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& driver, BridgeOptions& options,
                                       std::vector<std::string>& errors) {
-  br::SupervisorConfig c;
-  // A controlled stop after 20 periods without a valid command (20 ms at 1 kHz). The DDS deadline of
-  // torque_command is 2 T and its misses are counted (status, diagnostics), but one late sample on a shared,
-  // non-real-time machine must not stop the robot (libfranka likewise tolerates a few lost packets): measured
-  // here, a Fast DDS participant joining the domain, or a Fast DDS controller failover, paused the command
-  // stream for just over 10 ms.
-  c.command_timeout_s = 20.0 * setup.period_s;
-  c.lockstep = setup.mode == tr::Mode::kLockstep;
-  // Joints whose URDF has no effort limit (effort="0", e.g. planar2, puma560): the supervisor still needs one.
-  c.fallback_effort = 1000.0;
-  // Real time: torque changes are rate limited (5 N m per 1 ms step), so that HOLD -> ACTIVE, a controller
-  // restart or a failover never jumps the torque. Lockstep: off (the run must equal `rmc sim`).
-  c.max_torque_rate = c.lockstep ? 0.0 : 5000.0;
+  // The bridge's defaults (rmc::safety::bridgeSupervisorDefaults: a controlled stop after 20 periods without
+  // a valid command, 1000 N m where the URDF has no effort limit, torque rate limited to 5 N m per ms in real
+  // time, not in lockstep) with the scenario's `safety:` settings, exactly as `rmc sim` builds them
+  // (lockstep must equal it); then bridge.supervisor of the deployment config.
+  br::SupervisorConfig c = rmc::sim::makeSupervisorConfig(setup.scenario, setup.mode == tr::Mode::kLockstep);
   const int n = setup.scenario.controller_model.dof();
   if (!setup.section) return c;
   if (!setup.section.IsMap()) {
@@ -185,6 +178,7 @@ br::BridgeCoreConfig coreConfig(const ServiceSetup& setup, const BridgeOptions& 
   c.controllers = options.controllers;
   if (c.controllers.empty()) c.controllers = {"controller"};
   if (c.controllers.size() == 1 && c.controllers[0] == "*") c.controllers.clear();
+  c.with_estimate = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
   c.safety_requesters = options.safety_requesters;
   if (c.safety_requesters.empty()) c.safety_requesters = {"operator", "rmc-safety-*"};
   if (c.safety_requesters.size() == 1 && c.safety_requesters[0] == "*") c.safety_requesters.clear();
@@ -226,6 +220,8 @@ class BridgeService {
     kit_.status().setSession(core_.session());
     latency_ns_.assign(static_cast<std::size_t>(std::max<long>(setup.steps, 0)), -1);
     command_sub_ = kit_.subscribe<tr::TopicId::kTorqueCommand>(setup.qos[tr::TopicId::kTorqueCommand], [this] { onCommands(); });
+    if (setup.scenario.scheme->make_estimation_law)   // the supervisor's collision observer uses the estimate
+      estimate_sub_ = kit_.subscribe<tr::TopicId::kEstimate>(setup.qos[tr::TopicId::kEstimate], [this] { onEstimates(); });
     request_sub_ = std::make_unique<tr::Subscriber<tr::TopicId::kSafetyRequest>>(
         kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSafetyRequest]);
     liveliness_sub_events_ = 0;
@@ -357,6 +353,7 @@ class BridgeService {
 
   // Reads the driver (k > 0), publishes state k. Kit mutex held.
   bool beginStep(std::int64_t k) {
+    decide_pending_ = false;
     cycle_ = k;
     if (k > 0 && !readDriver(k)) return false;
     core_.beginCycle(k, static_cast<double>(k) * kit_.setup().period_s, measured_.q, measured_.qd, measured_.tau_measured,
@@ -367,20 +364,34 @@ class BridgeService {
     return true;
   }
 
+  // Estimate callback (vendor thread, kit mutex held): for the supervisor's collision observer.
+  void onEstimates() {
+    while (estimate_sub_->take(estimate_in_)) {
+      if (estimate_in_.robot.view() != kit_.setup().robot || estimate_in_.session != core_.session()) continue;
+      core_.onEstimate(estimate_in_.step, estimate_in_.phi_hat.data(), estimate_in_.phi_hat.size());
+    }
+    tryDecide();   // lockstep: a command may have been waiting for this estimate
+  }
+
   // Command callback (vendor thread, kit mutex held).
   void onCommands() {
     std::uint64_t writer = 0;
-    bool decided_now = false;
     while (command_sub_->take(command_in_, &writer)) {
       const std::int64_t now = tr::monotonicNs();
       bool decided = false;
       kit_.countInput(core_.onCommand(command_in_, writer, now, decided), now);
-      decided_now |= decided;
+      decide_pending_ |= decided;
     }
     publishEvents();
+    tryDecide();
+  }
+
+  void tryDecide() {
     // Nothing is applied once the run is over (the last state of lockstep carries the last step's torque; a
     // command answering it must not start another step) or before it began.
-    if (!decided_now || core_.decided() || !running_ || lockstep_done_ || lockstep_failed_ != 0) return;
+    if (!decide_pending_ || core_.decided() || !running_ || lockstep_done_ || lockstep_failed_ != 0) return;
+    if (!core_.estimateReady()) return;   // lockstep: the estimate the command used is still on its way
+    decide_pending_ = false;
     const std::int64_t k = cycle_;
     if (k >= 0 && static_cast<std::size_t>(k) < latency_ns_.size())
       latency_ns_[static_cast<std::size_t>(k)] = core_.commandArrivalNs() - published_ns_;
@@ -390,14 +401,7 @@ class BridgeService {
       return;
     }
     if (!lockstep_) return;
-    // Lockstep: the supervisor must stay ACTIVE (rmc sim has no supervisor to stop it).
-    if (core_.supervisor().state() != tr::supervisor::kActive) {
-      fail(std::string("lockstep: supervisor left ACTIVE at step ") + std::to_string(k) + " (" +
-           tr::supervisor::name(core_.supervisor().state()) + "): " + last_event_detail_);
-      lockstep_failed_ = 7;
-      lockstep_changed_.notify_all();
-      return;
-    }
+    // Lockstep goes on through protective stops: rmc sim runs the same supervisor (runSupervisedLoop).
     last_step_ = k;
     const long steps = kit_.setup().steps;
     if (!beginStep(k + 1)) {
@@ -585,6 +589,9 @@ class BridgeService {
   tr::Publisher<tr::TopicId::kJointState> state_pub_;
   br::BridgeCore core_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kTorqueCommand>> command_sub_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kEstimate>> estimate_sub_;
+  tr::Estimate estimate_in_{};
+  bool decide_pending_ = false;   // a command decided the cycle; applied once its estimate is there (lockstep)
   std::unique_ptr<tr::Subscriber<tr::TopicId::kSafetyRequest>> request_sub_;
   std::unique_ptr<br::LoadedDriver> driver_;
   br::DriverConfig driver_config_;

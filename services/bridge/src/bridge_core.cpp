@@ -1,5 +1,6 @@
 #include "rmc/bridge/bridge_core.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +22,19 @@ BridgeCore::BridgeCore(const rmc::dynamics::Model& model, BridgeCoreConfig confi
   command_tau_ = Eigen::VectorXd::Zero(n_);
   q_ = command_tau_;
   qd_ = command_tau_;
+  tau_measured_ = command_tau_;
+  command_q_d_ = command_tau_;
+  for (EstimateSlot& slot : estimates_) slot.phi = Eigen::VectorXd::Zero(10 * n_);
+}
+
+void BridgeCore::onEstimate(std::int64_t step, const double* phi, std::size_t size) {
+  if (step < 0 || size != static_cast<std::size_t>(10 * n_) || !phi) return;
+  for (std::size_t i = 0; i < size; ++i)
+    if (!std::isfinite(phi[i])) return;
+  EstimateSlot& slot = estimates_[static_cast<std::size_t>(step) % estimates_.size()];
+  slot.step = step;
+  slot.phi = Eigen::Map<const Eigen::VectorXd>(phi, static_cast<Eigen::Index>(size));   // sized: no allocation
+  phi_step_ = std::max(phi_step_, step);
 }
 
 void BridgeCore::start(const Eigen::VectorXd& q, std::int64_t step) {
@@ -34,6 +48,7 @@ void BridgeCore::beginCycle(std::int64_t k, double t, const Eigen::VectorXd& q, 
   have_command_ = false;
   q_ = q;   // sized once: no allocation
   qd_ = qd;
+  if (tau_measured.size() == n_) tau_measured_ = tau_measured;
   state.robot.assign(config_.robot);
   state.session = session_;
   state.step = k;
@@ -47,8 +62,10 @@ void BridgeCore::beginCycle(std::int64_t k, double t, const Eigen::VectorXd& q, 
   state.supervisor_state = supervisor_->state();
   state.lockstep = config_.lockstep;
   state.protective_stops = protective_stops_;
-  state.safety_reason = last_reason_;
-  state.tau_ext.clear();
+  // After cycle k-1 (the run record's row k-1): why the supervisor is not ACTIVE, and the collision observer's
+  // estimate of the external torques.
+  state.safety_reason = supervisor_->stopReason();
+  state.tau_ext.assign(supervisor_->externalTorque());
 }
 
 bool BridgeCore::controllerAllowed(const tr::Name& id) const {
@@ -139,6 +156,11 @@ rmc::core::InputResult BridgeCore::onCommand(const tr::TorqueCommand& command, s
       supervisor_->reject(check, cycle_step_);
       drainSupervisor();
     }
+    // Lockstep: the cycle is decided without a command (the supervisor stops, as rmc sim does).
+    if (config_.lockstep && command.step == cycle_step_ && decided_step_ != cycle_step_) {
+      have_command_ = false;
+      decided = true;
+    }
     return InputResult::make(Verdict::kRejected, "torque_command from \"%s\" step %lld: %s", command.controller_id.c_str(),
                              static_cast<long long>(command.step), tr::reason::name(check.reason));
   }
@@ -167,7 +189,24 @@ bool BridgeCore::decide(std::int64_t k, double t, Eigen::VectorXd& tau_out) {
       warn(tr::reason::kControllerChanged, k, detail);
     }
   }
-  supervisor_->cycle(t, k, q_, qd_, command, tau_out);
+  SupervisorInput in;
+  in.t = t;
+  in.step = k;
+  in.q = &q_;
+  in.qd = &qd_;
+  in.command = command;
+  in.tau_measured = &tau_measured_;
+  if (command && command_.q_d.size() == static_cast<std::size_t>(n_)) {
+    command_.q_d.copyTo(command_q_d_);
+    in.q_d = &command_q_d_;   // the setpoint the command answers (tracking-error check)
+  }
+  // The estimate the command was computed with; without a command, the newest of step <= k - 1.
+  const std::int64_t wanted = command && command_.estimate_step >= 0 ? command_.estimate_step : k - 1;
+  const EstimateSlot* used = nullptr;
+  for (const EstimateSlot& slot : estimates_)
+    if (slot.step >= 0 && slot.step <= wanted && (!used || slot.step > used->step)) used = &slot;
+  if (used) in.phi_hat = &used->phi;
+  supervisor_->cycle(in, tau_out);
   clamped_ = supervisor_->lastCycleClamped();
   drainSupervisor();
   return true;

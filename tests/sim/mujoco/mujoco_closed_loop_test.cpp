@@ -105,9 +105,13 @@ TEST(MujocoClosedLoop, PdWithoutGravityCompensationSettlesAtTheSameEquilibriumOn
   for (const std::string scenario : {"panda_pd", "planar2_pd"}) {
     SCOPED_TRACE(scenario);
     const std::vector<std::string> longer = {"duration_s=6"};
-    const RunRecord on_rmc = run(scenario, PlantEngineKind::kRmc, longer);
+    // The plants alone: without the supervisor, whose tracking-error limit stops this law's offset (a
+    // protective stop holds q_d with gravity compensated, tests/sim/safety).
+    rmc::sim::RunOptions unsupervised;
+    unsupervised.supervised = false;
+    const RunRecord on_rmc = rmc::sim::runScenario(load(scenario, PlantEngineKind::kRmc, longer), unsupervised);
     const Scenario mujoco_scenario = load(scenario, PlantEngineKind::kMujoco, longer);
-    const RunRecord on_mujoco = rmc::sim::runScenario(mujoco_scenario);
+    const RunRecord on_mujoco = rmc::sim::runScenario(mujoco_scenario, unsupervised);
     const Eigen::VectorXd& q_star = on_mujoco.q.back();
     const Eigen::VectorXd& q_d = on_mujoco.q_d.back();
     const Eigen::VectorXd kp = mujoco_scenario.gains.vector("kp");

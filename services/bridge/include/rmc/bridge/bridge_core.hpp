@@ -37,6 +37,9 @@ struct BridgeCoreConfig {
   std::vector<std::string> controllers;
   // Issuers whose safety requests are accepted; empty = any issuer. An entry ending in '*' is a prefix.
   std::vector<std::string> safety_requesters;
+  // The scheme has an estimator: the supervisor's observer uses its estimate (onEstimate), and in lockstep a
+  // cycle waits for the estimate of the step before (estimateReady).
+  bool with_estimate = false;
 };
 
 class BridgeCore {
@@ -64,6 +67,17 @@ class BridgeCore {
   // Decides cycle k (with the chosen command, or none): runs the supervisor. `tau_out` is for the driver.
   // Idempotent per cycle: true the first time, false if it was already decided.
   bool decide(std::int64_t k, double t, Eigen::VectorXd& tau_out);
+  // The scheme's parameter estimate of step `step` (10 n values; the estimate topic): the supervisor's collision
+  // observer runs on the estimate the command was computed with (torque_command.estimate_step; without one the
+  // newest of step <= k - 1), as rmc sim does. Other sizes or non-finite values are ignored (the observer keeps
+  // the parameters it has).
+  void onEstimate(std::int64_t step, const double* phi, std::size_t size);
+  // Lockstep: the cycle's command may overtake the estimate it was computed with (another topic); the cycle is
+  // decided once that estimate arrived. Always true in real time and without a command.
+  bool estimateReady() const {
+    return !config_.lockstep || !config_.with_estimate || !have_command_ || command_.estimate_step < 0 ||
+           phi_step_ >= command_.estimate_step;
+  }
   bool decided() const { return decided_step_ == cycle_step_; }
   bool haveCommand() const { return have_command_; }
   std::int64_t commandArrivalNs() const { return command_arrival_ns_; }
@@ -97,7 +111,14 @@ class BridgeCore {
   std::int64_t cycle_step_ = -1, decided_step_ = -2;
   bool have_command_ = false, clamped_ = false;
   tr::TorqueCommand command_{};
-  Eigen::VectorXd command_tau_, q_, qd_;   // the cycle's command and measurement
+  Eigen::VectorXd command_tau_, q_, qd_, tau_measured_, command_q_d_;   // the cycle's command and measurement
+  // Estimates by step (a short ring: the cycle uses the newest of step <= k - 1, which may not be the newest).
+  struct EstimateSlot {
+    std::int64_t step = -1;
+    Eigen::VectorXd phi;
+  };
+  std::array<EstimateSlot, 4> estimates_{};
+  std::int64_t phi_step_ = -1;   // the newest estimate's step
   std::int64_t command_arrival_ns_ = 0;
   // Arbitration between controllers.
   std::int32_t strongest_strength_ = -1;
