@@ -4,6 +4,8 @@
 // @system rmc-bridge
 //   out  rmc/<robot>/joint_state     JointState     real time: BE, keep last 1, deadline 2 T, lease 50 ms
 //   in   rmc/<robot>/torque_command  TorqueCommand  real time: BE, keep last 1, deadline 2 T, lease 50 ms
+//   in   rmc/<robot>/estimate        Estimate       as the controller reads it (schemes with an estimator: the
+//                                                    supervisor's collision observer uses phi_hat)
 //   in   rmc/<robot>/safety_request  SafetyRequest  reliable, keep all
 //   out  rmc/<robot>/safety_event    SafetyEvent    reliable, transient local, keep last 50
 //   out  rmc/<robot>/status          ServiceStatus  reliable, transient local, lease 1 s

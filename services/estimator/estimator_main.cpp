@@ -30,7 +30,8 @@ class EstimatorService {
   int run() {
     const ServiceSetup& setup = kit_.setup();
     if (kit_.lockstep()) {
-      const int expected = 1 + (setup.with_recorder ? 1 : 0);
+      // The controller, the bridge (its supervisor's collision observer) and the recorder.
+      const int expected = 2 + (setup.with_recorder ? 1 : 0);
       if (!kit_.waitUntil(
               [&] {
                 return estimate_pub_.matched() >= expected && state_sub_->matched() >= 1 && setpoint_sub_->matched() >= 1;

@@ -28,13 +28,16 @@ BridgeCore::BridgeCore(const rmc::dynamics::Model& model, BridgeCoreConfig confi
 }
 
 void BridgeCore::onEstimate(std::int64_t step, const double* phi, std::size_t size) {
-  if (step < 0 || size != static_cast<std::size_t>(10 * n_) || !phi) return;
-  for (std::size_t i = 0; i < size; ++i)
-    if (!std::isfinite(phi[i])) return;
+  if (step < 0) return;
+  phi_step_ = std::max(phi_step_, step);   // arrived (lockstep waits for it), whatever it holds
+  // Schemes without a parameter estimate (robust bounds, disturbance observers) send none: the observer keeps
+  // the nominal model's parameters.
+  bool usable = phi && size == static_cast<std::size_t>(10 * n_);
+  for (std::size_t i = 0; usable && i < size; ++i) usable = std::isfinite(phi[i]);
+  if (!usable) return;
   EstimateSlot& slot = estimates_[static_cast<std::size_t>(step) % estimates_.size()];
   slot.step = step;
   slot.phi = Eigen::Map<const Eigen::VectorXd>(phi, static_cast<Eigen::Index>(size));   // sized: no allocation
-  phi_step_ = std::max(phi_step_, step);
 }
 
 void BridgeCore::start(const Eigen::VectorXd& q, std::int64_t step) {
