@@ -268,6 +268,20 @@ gtest_discover_tests(rmc_test_launch_fault_record DISCOVERY_MODE PRE_TEST DISCOV
              FIXTURES_REQUIRED dds_shm)
 # ---- deploy (helper L) end
 
+# The supervisor on the real-time path (issue 13): collision (with the bridge's black box) and a joint driven
+# towards its limit, four services over DDS at SCHED_FIFO 40 where allowed; domains 70-73.
+set(_safety_domain 70)
+foreach(case collision limit)
+  foreach(vendor cyclonedds fastdds)
+    add_test(NAME safety.realtime.${case}.${vendor}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/safety/realtime_safety_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR}
+                     ${vendor} ${_safety_domain} ${case} ${CMAKE_CURRENT_BINARY_DIR}/safety_realtime/${case}_${vendor})
+    set_tests_properties(safety.realtime.${case}.${vendor} PROPERTIES LABELS "dds;multiprocess;realtime;safety"
+                         TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" FIXTURES_REQUIRED dds_shm)
+    math(EXPR _safety_domain "${_safety_domain} + 1")
+  endforeach()
+endforeach()
+
 # rmc safety stop / enable against a running real-time system, in a network namespace of its own.
 foreach(vendor cyclonedds fastdds)
   add_test(NAME cli.safety.${vendor}

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -37,6 +38,7 @@
 #include "rmc/bridge/driver.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/black_box.hpp"
 #include "rmc/sim/scenario.hpp"
 
 namespace rmc::services {
@@ -50,6 +52,7 @@ struct BridgeOptions {
   std::vector<std::string> controllers;         // --controllers (config bridge.controllers, default "controller")
   std::vector<std::string> safety_requesters;   // --safety-requesters (config bridge.safety_requesters)
   std::vector<std::string> wait_for;            // --wait-for: lockstep also waits for these services (rmc-ros2)
+  std::string black_box_dir;   // --black-box-dir (config bridge.black_box_dir): CSV of the last 2 s per stop
 };
 
 // A list of names from the config (bridge.controllers, bridge.safety_requesters).
@@ -91,13 +94,26 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       continue;
     }
     if (key == "driver_options") continue;   // passed to the driver as YAML (DriverConfig::options_yaml)
+    if (key == "black_box_dir") {   // relative to the config file, as its other paths
+      try {
+        if (options.black_box_dir.empty()) {
+          std::filesystem::path dir = entry.second.as<std::string>();
+          if (dir.is_relative() && !setup.config_name.empty())
+            dir = std::filesystem::path(setup.config_name).parent_path() / dir;
+          options.black_box_dir = dir.string();
+        }
+      } catch (const YAML::Exception&) {
+        errors.push_back(setup.config_name + ": bridge.black_box_dir: expected a directory path");
+      }
+      continue;
+    }
     if (key == "controllers" || key == "safety_requesters") {
       std::vector<std::string>& list = key == "controllers" ? options.controllers : options.safety_requesters;
       if (list.empty()) nameList(entry.second, setup.config_name + ": bridge." + key, list, errors);
       continue;
     }
     if (key != "supervisor") {
-      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters or supervisor");
+      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters, black_box_dir or supervisor");
       continue;
     }
     for (const auto& field : entry.second) {
@@ -204,6 +220,19 @@ class BridgeService {
           spdlog::warn("joint {} has no effort limit in the URDF: the supervisor limits it to {} N m "
                        "(bridge.supervisor.fallback_effort / effort_limits)",
                        model_.joint_names[static_cast<std::size_t>(i)], config.fallback_effort);
+    }
+    if (!options.black_box_dir.empty()) {
+      // The black box (rmc/safety/black_box.hpp): the supervisor records every cycle into a preallocated ring and
+      // every protective stop and fault writes the last 2 s as CSV from the box's own thread (the event names
+      // the file).
+      rmc::safety::BlackBoxConfig box;
+      box.directory = options.black_box_dir;
+      box.prefix = "blackbox_" + setup.robot + "_" + hex(core_.session());
+      box.period_s = setup.period_s;
+      black_box_ = std::make_unique<rmc::safety::BlackBox>(n_, box);   // throws naming the directory
+      core_.supervisor().attachBlackBox(black_box_.get());
+      black_box_->startWriter();
+      spdlog::info("black box: the last {} s before every protective stop and fault into {}", box.pre_s, box.directory);
     }
     const br::BridgeCoreConfig c = coreConfig(setup, options);
     spdlog::info("commands accepted from {}; safety requests from {}", c.controllers.empty() ? "any controller id" : joined(c.controllers),
@@ -525,6 +554,16 @@ class BridgeService {
     {
       const std::lock_guard lock(kit_.mutex());
       (*driver_)->deactivate();
+      if (black_box_) {   // a stop in progress at the end of the run is written too
+        black_box_->complete();
+        core_.supervisor().attachBlackBox(nullptr);
+      }
+    }
+    if (black_box_) {
+      black_box_->stopWriter();   // writes what is pending
+      if (black_box_->dumpsFailed() > 0) spdlog::error("black box: {}", black_box_->lastError());
+      else if (black_box_->dumpsWritten() > 0)
+        spdlog::info("black box: {} file(s), the last {}", black_box_->dumpsWritten(), black_box_->lastFile());
     }
     writeLatency();
     const char* verdict = code == 0 ? "exited" : "exited with an error";
@@ -590,6 +629,7 @@ class BridgeService {
   SafetyEventWriter events_;
   tr::Publisher<tr::TopicId::kJointState> state_pub_;
   br::BridgeCore core_;
+  std::unique_ptr<rmc::safety::BlackBox> black_box_;   // attached to core_'s supervisor (detached in finish)
   std::unique_ptr<tr::Subscriber<tr::TopicId::kTorqueCommand>> command_sub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kEstimate>> estimate_sub_;
   tr::Estimate estimate_in_{};
@@ -634,6 +674,9 @@ int main(int argc, char** argv) {
                        "Controller ids whose commands are applied (default: config bridge.controllers, "
                        "\"controller\"; \"*\" = any)")
             ->delimiter(',');
+        app.add_option("--black-box-dir", bridge.black_box_dir,
+                       "Write the last 2 s of state, command and supervisor state as CSV on every protective stop "
+                       "and fault into this directory (default: config bridge.black_box_dir; none)");
         app.add_option("--wait-for", bridge.wait_for,
                        "Lockstep: also wait for these services (their RUNNING status and a joint_state reader each) "
                        "before the first step, e.g. ros2 (rmc launch --ros2 passes it)")

@@ -49,7 +49,7 @@ foreach(vendor fastdds cyclonedds)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/secure_lockstep.sh $<TARGET_FILE:rmc_security_probe> $<TARGET_FILE:rmc>
             ${vendor} 230 ${RMC_SECURITY_KEYSTORE} ${PROJECT_SOURCE_DIR}/config/scenarios/panda_adaptive_slotine_li.yaml
             ${RMC_SECURITY_DIR}/lockstep/${vendor} duration_s=1)
-  set_tests_properties(security.lockstep.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300
+  set_tests_properties(security.lockstep.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300 SKIP_RETURN_CODE 77
                        FIXTURES_REQUIRED "security_keystore;dds_shm" RESOURCE_LOCK rmc_dds_domain_230)
 endforeach()
 

@@ -219,7 +219,7 @@ TEST(Keystore, VerifyNamesAMissingFile) {
 
 TEST(Keystore, PermissionsGrantExactlyTheRulesOfEachService) {
   const std::map<std::string, std::pair<Topics, Topics>> expected = {
-      {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "safety_request", "status"})}},
+      {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "estimate", "safety_request", "status"})}},
       {"controller", {topics({"torque_command", "diagnostics", "status"}), topics({"joint_state", "setpoint", "estimate", "status"})}},
       {"trajectory", {topics({"setpoint", "status"}), topics({"joint_state", "goal", "status"})}},
       {"estimator", {topics({"estimate", "status"}), topics({"joint_state", "setpoint", "status"})}},

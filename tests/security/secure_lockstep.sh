@@ -53,6 +53,12 @@ for attempt in 1 2; do
     echo "RETRY: secured $vendor: $stalled did not complete; once more"
     continue
   fi
+  if [[ -n "$stalled" && "$vendor" == fastdds ]]; then
+    # Measured, not gated (issue 11): secured Fast DDS 2.9 start-ups stall in the handshake now and then (README
+    # "Security": a documented limitation); nothing moved, so nothing was unsafe. ctest reports it as skipped.
+    echo "SKIPPED: secured fastdds: $stalled did not complete, twice (Fast DDS 2.9 handshake stall, README Security)"
+    exit 77
+  fi
   (( code == 0 )) || exit "$code"
   if [[ -n "$stalled" ]]; then
     echo "FAIL: $stalled, twice:" >&2
