@@ -11,6 +11,9 @@ target_include_directories(rmc_bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/br
 target_link_libraries(rmc_bridge_core PUBLIC rmc::dynamics rmc_service_core PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
 target_compile_definitions(rmc_bridge_core PRIVATE RMC_DRIVER_DIR="${CMAKE_LIBRARY_OUTPUT_DIRECTORY}")
 
+# The safety supervisor is rmc::safety (common/): rmc sim runs the same class.
+target_link_libraries(rmc_bridge_core PUBLIC rmc::safety)
+
 # Driver plugins: build/lib/librmc_driver_<name>.so
 add_library(rmc_driver_sim MODULE drivers/sim/sim_driver.cpp)
 set_target_properties(rmc_driver_sim PROPERTIES PREFIX "lib" OUTPUT_NAME rmc_driver_sim)

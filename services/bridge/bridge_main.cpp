@@ -4,6 +4,8 @@
 // @system rmc-bridge
 //   out  rmc/<robot>/joint_state     JointState     real time: BE, keep last 1, deadline 2 T, lease 50 ms
 //   in   rmc/<robot>/torque_command  TorqueCommand  real time: BE, keep last 1, deadline 2 T, lease 50 ms
+//   in   rmc/<robot>/estimate        Estimate       as the controller reads it (schemes with an estimator: the
+//                                                    supervisor's collision observer uses phi_hat)
 //   in   rmc/<robot>/safety_request  SafetyRequest  reliable, keep all
 //   out  rmc/<robot>/safety_event    SafetyEvent    reliable, transient local, keep last 50
 //   out  rmc/<robot>/status          ServiceStatus  reliable, transient local, lease 1 s
@@ -26,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -35,6 +38,8 @@
 #include "rmc/bridge/driver.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/black_box.hpp"
+#include "rmc/sim/scenario.hpp"
 
 namespace rmc::services {
 namespace {
@@ -47,6 +52,7 @@ struct BridgeOptions {
   std::vector<std::string> controllers;         // --controllers (config bridge.controllers, default "controller")
   std::vector<std::string> safety_requesters;   // --safety-requesters (config bridge.safety_requesters)
   std::vector<std::string> wait_for;            // --wait-for: lockstep also waits for these services (rmc-ros2)
+  std::string black_box_dir;   // --black-box-dir (config bridge.black_box_dir): CSV of the last 2 s per stop
 };
 
 // A list of names from the config (bridge.controllers, bridge.safety_requesters).
@@ -70,19 +76,11 @@ void nameList(const YAML::Node& value, const std::string& where, std::vector<std
 
 br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& driver, BridgeOptions& options,
                                       std::vector<std::string>& errors) {
-  br::SupervisorConfig c;
-  // A controlled stop after 20 periods without a valid command (20 ms at 1 kHz). The DDS deadline of
-  // torque_command is 2 T and its misses are counted (status, diagnostics), but one late sample on a shared,
-  // non-real-time machine must not stop the robot (libfranka likewise tolerates a few lost packets): measured
-  // here, a Fast DDS participant joining the domain, or a Fast DDS controller failover, paused the command
-  // stream for just over 10 ms.
-  c.command_timeout_s = 20.0 * setup.period_s;
-  c.lockstep = setup.mode == tr::Mode::kLockstep;
-  // Joints whose URDF has no effort limit (effort="0", e.g. planar2, puma560): the supervisor still needs one.
-  c.fallback_effort = 1000.0;
-  // Real time: torque changes are rate limited (5 N m per 1 ms step), so that HOLD -> ACTIVE, a controller
-  // restart or a failover never jumps the torque. Lockstep: off (the run must equal `rmc sim`).
-  c.max_torque_rate = c.lockstep ? 0.0 : 5000.0;
+  // The bridge's defaults (rmc::safety::bridgeSupervisorDefaults: a controlled stop after 20 periods without
+  // a valid command, 1000 N m where the URDF has no effort limit, torque rate limited to 5 N m per ms in real
+  // time, not in lockstep) with the scenario's `safety:` settings, exactly as `rmc sim` builds them
+  // (lockstep must equal it); then bridge.supervisor of the deployment config.
+  br::SupervisorConfig c = rmc::sim::makeSupervisorConfig(setup.scenario, setup.mode == tr::Mode::kLockstep);
   const int n = setup.scenario.controller_model.dof();
   if (!setup.section) return c;
   if (!setup.section.IsMap()) {
@@ -96,13 +94,26 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       continue;
     }
     if (key == "driver_options") continue;   // passed to the driver as YAML (DriverConfig::options_yaml)
+    if (key == "black_box_dir") {   // relative to the config file, as its other paths
+      try {
+        if (options.black_box_dir.empty()) {
+          std::filesystem::path dir = entry.second.as<std::string>();
+          if (dir.is_relative() && !setup.config_name.empty())
+            dir = std::filesystem::path(setup.config_name).parent_path() / dir;
+          options.black_box_dir = dir.string();
+        }
+      } catch (const YAML::Exception&) {
+        errors.push_back(setup.config_name + ": bridge.black_box_dir: expected a directory path");
+      }
+      continue;
+    }
     if (key == "controllers" || key == "safety_requesters") {
       std::vector<std::string>& list = key == "controllers" ? options.controllers : options.safety_requesters;
       if (list.empty()) nameList(entry.second, setup.config_name + ": bridge." + key, list, errors);
       continue;
     }
     if (key != "supervisor") {
-      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters or supervisor");
+      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters, black_box_dir or supervisor");
       continue;
     }
     for (const auto& field : entry.second) {
@@ -185,6 +196,7 @@ br::BridgeCoreConfig coreConfig(const ServiceSetup& setup, const BridgeOptions& 
   c.controllers = options.controllers;
   if (c.controllers.empty()) c.controllers = {"controller"};
   if (c.controllers.size() == 1 && c.controllers[0] == "*") c.controllers.clear();
+  c.with_estimate = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
   c.safety_requesters = options.safety_requesters;
   if (c.safety_requesters.empty()) c.safety_requesters = {"operator", "rmc-safety-*"};
   if (c.safety_requesters.size() == 1 && c.safety_requesters[0] == "*") c.safety_requesters.clear();
@@ -209,6 +221,19 @@ class BridgeService {
                        "(bridge.supervisor.fallback_effort / effort_limits)",
                        model_.joint_names[static_cast<std::size_t>(i)], config.fallback_effort);
     }
+    if (!options.black_box_dir.empty()) {
+      // The black box (rmc/safety/black_box.hpp): the supervisor records every cycle into a preallocated ring and
+      // every protective stop and fault writes the last 2 s as CSV from the box's own thread (the event names
+      // the file).
+      rmc::safety::BlackBoxConfig box;
+      box.directory = options.black_box_dir;
+      box.prefix = "blackbox_" + setup.robot + "_" + hex(core_.session());
+      box.period_s = setup.period_s;
+      black_box_ = std::make_unique<rmc::safety::BlackBox>(n_, box);   // throws naming the directory
+      core_.supervisor().attachBlackBox(black_box_.get());
+      black_box_->startWriter();
+      spdlog::info("black box: the last {} s before every protective stop and fault into {}", box.pre_s, box.directory);
+    }
     const br::BridgeCoreConfig c = coreConfig(setup, options);
     spdlog::info("commands accepted from {}; safety requests from {}", c.controllers.empty() ? "any controller id" : joined(c.controllers),
                  c.safety_requesters.empty() ? "any issuer" : joined(c.safety_requesters));
@@ -226,6 +251,8 @@ class BridgeService {
     kit_.status().setSession(core_.session());
     latency_ns_.assign(static_cast<std::size_t>(std::max<long>(setup.steps, 0)), -1);
     command_sub_ = kit_.subscribe<tr::TopicId::kTorqueCommand>(setup.qos[tr::TopicId::kTorqueCommand], [this] { onCommands(); });
+    if (setup.scenario.scheme->make_estimation_law)   // the supervisor's collision observer uses the estimate
+      estimate_sub_ = kit_.subscribe<tr::TopicId::kEstimate>(setup.qos[tr::TopicId::kEstimate], [this] { onEstimates(); });
     request_sub_ = std::make_unique<tr::Subscriber<tr::TopicId::kSafetyRequest>>(
         kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSafetyRequest]);
     liveliness_sub_events_ = 0;
@@ -357,6 +384,7 @@ class BridgeService {
 
   // Reads the driver (k > 0), publishes state k. Kit mutex held.
   bool beginStep(std::int64_t k) {
+    decide_pending_ = false;
     cycle_ = k;
     if (k > 0 && !readDriver(k)) return false;
     core_.beginCycle(k, static_cast<double>(k) * kit_.setup().period_s, measured_.q, measured_.qd, measured_.tau_measured,
@@ -367,20 +395,34 @@ class BridgeService {
     return true;
   }
 
+  // Estimate callback (vendor thread, kit mutex held): for the supervisor's collision observer.
+  void onEstimates() {
+    while (estimate_sub_->take(estimate_in_)) {
+      if (estimate_in_.robot.view() != kit_.setup().robot || estimate_in_.session != core_.session()) continue;
+      core_.onEstimate(estimate_in_.step, estimate_in_.phi_hat.data(), estimate_in_.phi_hat.size());
+    }
+    tryDecide();   // lockstep: a command may have been waiting for this estimate
+  }
+
   // Command callback (vendor thread, kit mutex held).
   void onCommands() {
     std::uint64_t writer = 0;
-    bool decided_now = false;
     while (command_sub_->take(command_in_, &writer)) {
       const std::int64_t now = tr::monotonicNs();
       bool decided = false;
       kit_.countInput(core_.onCommand(command_in_, writer, now, decided), now);
-      decided_now |= decided;
+      decide_pending_ |= decided;
     }
     publishEvents();
+    tryDecide();
+  }
+
+  void tryDecide() {
     // Nothing is applied once the run is over (the last state of lockstep carries the last step's torque; a
     // command answering it must not start another step) or before it began.
-    if (!decided_now || core_.decided() || !running_ || lockstep_done_ || lockstep_failed_ != 0) return;
+    if (!decide_pending_ || core_.decided() || !running_ || lockstep_done_ || lockstep_failed_ != 0) return;
+    if (!core_.estimateReady()) return;   // lockstep: the estimate the command used is still on its way
+    decide_pending_ = false;
     const std::int64_t k = cycle_;
     if (k >= 0 && static_cast<std::size_t>(k) < latency_ns_.size())
       latency_ns_[static_cast<std::size_t>(k)] = core_.commandArrivalNs() - published_ns_;
@@ -390,14 +432,7 @@ class BridgeService {
       return;
     }
     if (!lockstep_) return;
-    // Lockstep: the supervisor must stay ACTIVE (rmc sim has no supervisor to stop it).
-    if (core_.supervisor().state() != tr::supervisor::kActive) {
-      fail(std::string("lockstep: supervisor left ACTIVE at step ") + std::to_string(k) + " (" +
-           tr::supervisor::name(core_.supervisor().state()) + "): " + last_event_detail_);
-      lockstep_failed_ = 7;
-      lockstep_changed_.notify_all();
-      return;
-    }
+    // Lockstep goes on through protective stops: rmc sim runs the same supervisor (runSupervisedLoop).
     last_step_ = k;
     const long steps = kit_.setup().steps;
     if (!beginStep(k + 1)) {
@@ -519,6 +554,16 @@ class BridgeService {
     {
       const std::lock_guard lock(kit_.mutex());
       (*driver_)->deactivate();
+      if (black_box_) {   // a stop in progress at the end of the run is written too
+        black_box_->complete();
+        core_.supervisor().attachBlackBox(nullptr);
+      }
+    }
+    if (black_box_) {
+      black_box_->stopWriter();   // writes what is pending
+      if (black_box_->dumpsFailed() > 0) spdlog::error("black box: {}", black_box_->lastError());
+      else if (black_box_->dumpsWritten() > 0)
+        spdlog::info("black box: {} file(s), the last {}", black_box_->dumpsWritten(), black_box_->lastFile());
     }
     writeLatency();
     const char* verdict = code == 0 ? "exited" : "exited with an error";
@@ -584,7 +629,11 @@ class BridgeService {
   SafetyEventWriter events_;
   tr::Publisher<tr::TopicId::kJointState> state_pub_;
   br::BridgeCore core_;
+  std::unique_ptr<rmc::safety::BlackBox> black_box_;   // attached to core_'s supervisor (detached in finish)
   std::unique_ptr<tr::Subscriber<tr::TopicId::kTorqueCommand>> command_sub_;
+  std::unique_ptr<tr::Subscriber<tr::TopicId::kEstimate>> estimate_sub_;
+  tr::Estimate estimate_in_{};
+  bool decide_pending_ = false;   // a command decided the cycle; applied once its estimate is there (lockstep)
   std::unique_ptr<tr::Subscriber<tr::TopicId::kSafetyRequest>> request_sub_;
   std::unique_ptr<br::LoadedDriver> driver_;
   br::DriverConfig driver_config_;
@@ -625,6 +674,9 @@ int main(int argc, char** argv) {
                        "Controller ids whose commands are applied (default: config bridge.controllers, "
                        "\"controller\"; \"*\" = any)")
             ->delimiter(',');
+        app.add_option("--black-box-dir", bridge.black_box_dir,
+                       "Write the last 2 s of state, command and supervisor state as CSV on every protective stop "
+                       "and fault into this directory (default: config bridge.black_box_dir; none)");
         app.add_option("--wait-for", bridge.wait_for,
                        "Lockstep: also wait for these services (their RUNNING status and a joint_state reader each) "
                        "before the first step, e.g. ros2 (rmc launch --ros2 passes it)")

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "rmc/bridge/safety_supervisor.hpp"
+#include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/dynamics.hpp"
 #include "rmc/sim/plant.hpp"
 #include "rmc/sim/scenario.hpp"
@@ -18,10 +18,10 @@
 
 namespace {
 
-using rmc::bridge::CommandCheck;
-using rmc::bridge::SafetySupervisor;
-using rmc::bridge::SupervisorConfig;
-using rmc::bridge::SupervisorEvent;
+using rmc::safety::CommandCheck;
+using rmc::safety::SafetySupervisor;
+using rmc::safety::SupervisorConfig;
+using rmc::safety::SupervisorEvent;
 namespace state = rmc::transport::supervisor;
 namespace reason = rmc::transport::reason;
 
@@ -148,11 +148,18 @@ TEST(SafetySupervisor, CheckCommandReportsReasonJointValueLimit) {
 
 // 10^4 cycles of garbage: the output is always finite and within the effort limits, and every rejected command
 // raises an event with its reason and joint.
-void fuzz(bool lockstep, std::uint32_t seed) {
+void fuzz(bool lockstep, std::uint32_t seed, bool every_check = false) {
   const rmc::dynamics::Model model = loadRobot("panda");
   SupervisorConfig config;
   config.lockstep = lockstep;
   config.max_torque_rate = lockstep ? 0.0 : 2000.0;
+  if (every_check) {   // the `safety:` checks too: collision, braking distance, tracking error
+    config.collision_detection = true;
+    config.collision_threshold = Eigen::VectorXd::Constant(7, 10.0);
+    config.braking_distance_check = true;
+    config.limit_margin = Eigen::VectorXd::Constant(7, 0.01);
+    config.max_tracking_error = Eigen::VectorXd::Constant(7, 0.25);
+  }
   SafetySupervisor supervisor(model, config);
   const Eigen::VectorXd effort = supervisor.effortLimits();
   const int n = model.dof();
@@ -217,7 +224,23 @@ void fuzz(bool lockstep, std::uint32_t seed) {
         accepted = &command;
       }
     }
-    supervisor.cycle(t, k, q, qd, accepted, tau);
+    if (every_check) {
+      Eigen::VectorXd q_d = pandaHome(), phi = Eigen::VectorXd::Constant(70, 0.1 * unit(random));
+      if (kind_of(random) == 0) phi[joint_of(random)] = garbage[k % 3];   // a broken estimate is ignored
+      rmc::safety::SupervisorInput in;
+      in.t = t;
+      in.step = k;
+      in.q = &q;
+      in.qd = &qd;
+      in.command = accepted;
+      in.q_d = &q_d;
+      in.phi_hat = kind_of(random) < 10 ? &phi : nullptr;
+      const Eigen::VectorXd previous = tau;
+      in.tau_measured = &previous;
+      supervisor.cycle(in, tau);
+    } else {
+      supervisor.cycle(t, k, q, qd, accepted, tau);
+    }
     expectBounded(tau, effort, "cycle " + std::to_string(k));
     clamped += supervisor.lastCycleClamped();
     if (straight_into_cycle && !bad_measurement && (expected_reason == reason::kCommandNonFinite ||
@@ -245,6 +268,7 @@ void fuzz(bool lockstep, std::uint32_t seed) {
 
 TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedRateLimited) { fuzz(false, 12345u); }
 TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedLockstep) { fuzz(true, 777u); }
+TEST(SafetySupervisor, FuzzOutputAlwaysFiniteAndBoundedWithEverySafetyCheck) { fuzz(false, 4242u, true); }
 
 // Puts a fresh supervisor into ACTIVE at t = 0 with a zero-velocity measurement at q.
 void activate(SafetySupervisor& supervisor, const Eigen::VectorXd& q, const Eigen::VectorXd& command,
@@ -295,7 +319,7 @@ struct StopResult {
 };
 
 StopResult controlledStop(const std::string& scenario_name, const Eigen::VectorXd& cruise_velocity,
-                          double max_torque_rate) {
+                          double max_torque_rate, double max_deceleration_factor = 1.1) {
   const rmc::sim::Scenario scenario = loadScenario(scenario_name);
   rmc::sim::Plant plant = rmc::sim::makePlant(scenario);
   const rmc::dynamics::Model& model = scenario.controller_model;
@@ -339,8 +363,11 @@ StopResult controlledStop(const std::string& scenario_name, const Eigen::VectorX
       if (event.reason == reason::kStopComplete) t_hold = k * dt;
     }
     if (supervisor.state() == state::kStopping && t_stopping > 0.0 && k * dt > t_stopping + 0.02) {
-      // Deceleration bounded: the velocity does not change faster than stop_deceleration (+ model error).
-      for (int i = 0; i < n; ++i) EXPECT_LE(std::abs(plant.qd()[i] - qd_previous[i]), 1.1 * deceleration * dt);
+      // Deceleration bounded: the velocity does not change faster than stop_deceleration (+ model error), or
+      // twice that while a joint catches up with its profile (after the rate limit held the torque back).
+      for (int i = 0; i < n; ++i) {
+        EXPECT_LE(std::abs(plant.qd()[i] - qd_previous[i]), max_deceleration_factor * deceleration * dt);
+      }
     }
     qd_previous = plant.qd();
     plant.step(tau, dt);
@@ -379,7 +406,7 @@ TEST(SafetySupervisor, ControlledStopOnPandaWithinBoundThenHolds) {
 TEST(SafetySupervisor, ControlledStopOnPandaWithRateLimit) {
   Eigen::VectorXd cruise(7);
   cruise << 0.8, -0.5, 0.6, 0.7, -1.0, 0.9, 1.2;
-  controlledStop("panda_pd", cruise, 5000.0);   // 5 N m per 1 ms cycle
+  controlledStop("panda_pd", cruise, 5000.0, 2.0);   // 5 N m per 1 ms cycle
 }
 
 TEST(SafetySupervisor, RateLimitSpreadsAStep) {
@@ -595,10 +622,16 @@ TEST(SafetySupervisor, CommandsWhileStoppingDoNotReactivateBeforeHold) {
     supervisor.cycle(k * 1e-3, k, q, qd, &command, tau);
     EXPECT_EQ(supervisor.state(), state::kStopping);
   }
-  // STOPPING torque: g + M a + C qd with a = -clamp(50 * 0.5, 10) = -10 on joint 0.
+  // STOPPING torque: M a + C qd + g minus the observer's estimate of what the model does not explain (here: a
+  // joint that moves at 0.5 rad/s without changing q), with a on the stop profile of joint 0 (10 rad/s^2 from
+  // 0.5 rad/s, started at the first cycle in STOPPING, t = 1 ms: 0.47 rad/s at t = 4 ms) plus the feedback
+  // stop_tracking_gain (0.47 - 0.5); joint 1 at rest: a = 0.
   rmc::dynamics::Data data(model);
-  const Eigen::VectorXd expected = rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-10.0, 0.0));
-  EXPECT_LT((tau - expected).norm(), 1e-12);
+  EXPECT_GT(supervisor.compensationTorque().norm(), 0.0);
+  const Eigen::VectorXd expected =
+      rmc::dynamics::rnea(model, data, q, qd, Eigen::Vector2d(-10.0 - 0.03 * SupervisorConfig{}.stop_tracking_gain, 0.0)) -
+      supervisor.compensationTorque();
+  EXPECT_LT((tau - expected).norm(), 1e-9);
   qd.setZero();
   supervisor.cycle(5e-3, 5, q, qd, nullptr, tau);
   EXPECT_EQ(supervisor.state(), state::kHold);

@@ -129,6 +129,13 @@ const char* name(std::uint16_t reason);
 namespace request {
 inline constexpr std::uint8_t kEstop = 1, kStop = 2, kReset = 3, kEnable = 4;
 }
+namespace reason {
+// The supervisor's stop time monitoring (issue 10 A2; names in rmc::safety::reasonName until messages.cpp and
+// the IDL's REASON_* list them): kStopTimeout, a controlled stop that did not bring the robot to rest within
+// its time budget (-> FAULT); kStopSpeedIncrease, a warning (no transition): a joint became faster during a
+// controlled stop.
+inline constexpr std::uint16_t kStopTimeout = 21, kStopSpeedIncrease = 22;
+}  // namespace reason
 
 // ---- field lists (X(type, name)), in IDL order -------------------------------------------------------------
 #define RMC_JOINT_STATE_FIELDS(X)                                                                        \
