@@ -147,6 +147,21 @@ function(rmc_lockstep_test name scenario)
                        FIXTURES_REQUIRED dds_shm)
 endfunction()
 
+# Through protective stops (issue 13): panda_pd_gravity leaves ACTIVE at step 2 (VELOCITY_LIMIT), stops and holds;
+# lockstep still equals rmc sim byte for byte (the trajectory generator holds as rmc sim's loop does). Domains 62-63.
+foreach(vendor cyclonedds mixed)
+  set(_args "--domain;62;--loopback;--dds;cyclonedds")
+  if(vendor STREQUAL "mixed")
+    set(_args "--domain;63;--loopback;--dds;cyclonedds;--dds-bridge;fastdds;--dds-trajectory;fastdds")
+  endif()
+  add_test(NAME dds.lockstep.protective_stop.panda.${vendor}
+    COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc> -DSCENARIO=${PROJECT_SOURCE_DIR}/config/scenarios/panda_pd_gravity.yaml
+            "-DLAUNCH_ARGS=${_args}" "-DSETS=duration_s=1.5"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/lockstep/protective_stop.panda.${vendor} -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/compare_lockstep.cmake)
+  set_tests_properties(dds.lockstep.protective_stop.panda.${vendor} PROPERTIES LABELS "dds;multiprocess;safety" TIMEOUT 300
+                       FIXTURES_REQUIRED dds_shm)
+endforeach()
+
 # Several schemes (no estimator; parameter adaptation; bound estimation; disturbance observer), each vendor, mixed.
 rmc_lockstep_test(pd_gravity.fastdds planar2_pd_gravity.yaml LAUNCH --dds fastdds)
 rmc_lockstep_test(pd_gravity.cyclonedds planar2_pd_gravity.yaml LAUNCH --dds cyclonedds)
@@ -269,9 +284,9 @@ gtest_discover_tests(rmc_test_launch_fault_record DISCOVERY_MODE PRE_TEST DISCOV
 # ---- deploy (helper L) end
 
 # The supervisor on the real-time path (issue 13): collision (with the bridge's black box) and a joint driven
-# towards its limit, four services over DDS at SCHED_FIFO 40 where allowed; domains 70-73.
+# towards its limit, a tracking-error limit, four services over DDS at SCHED_FIFO 40 where allowed; domains 70-75.
 set(_safety_domain 70)
-foreach(case collision limit)
+foreach(case collision tracking limit)
   foreach(vendor cyclonedds fastdds)
     add_test(NAME safety.realtime.${case}.${vendor}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/safety/realtime_safety_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR}

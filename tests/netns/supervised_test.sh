@@ -14,7 +14,7 @@ manifest=$NETNS_OUT/two_hosts.yaml
 cat >"$manifest" <<YAML
 scenario: $scenario
 mode: realtime
-duration_s: 7
+duration_s: 14
 domain: 230
 dds: $dds
 discovery: {mode: unicast}

@@ -5,6 +5,8 @@
 #   threshold 10 N m: the record shows COLLISION within 50 ms of the push (rmc sim: 5 ms), tau_ext.1 above the
 #   threshold, the robot at rest in HOLD at the end; the bridge's black box (bridge.black_box_dir) wrote the
 #   last 2 s before the stop as CSV, named ..._COLLISION.csv.
+# tracking: the same push with collision detection off and safety.max_tracking_error 0.05 rad: TRACKING_ERROR
+#   within 200 ms (rmc sim: 52 ms), HOLD at rest.
 # limit: a soft PD drives panda_joint4 towards its lower limit (-3.0718 rad; the target at -3.07, inside, the
 #   law overshoots it at up to 1.7 rad/s; rmc sim without the braking-distance check: -3.128 rad): POSITION_LIMIT,
 #   and q.3 never below the URDF limit.
@@ -26,6 +28,10 @@ if [ "$case" = collision ]; then
   scenario=$src/config/scenarios/panda_computed_torque.yaml
   sets=(--set "plant.disturbance_torque=[0, 30, 0, 0, 0, 0, 0]" --set plant.disturbance_start_s=1
         --set safety.collision.threshold=10 --set duration_s=3)
+elif [ "$case" = tracking ]; then
+  scenario=$src/config/scenarios/panda_computed_torque.yaml
+  sets=(--set "plant.disturbance_torque=[0, 30, 0, 0, 0, 0, 0]" --set plant.disturbance_start_s=1
+        --set safety.collision.enabled=false --set safety.max_tracking_error=0.05 --set duration_s=3)
 else
   scenario=$work/limit.yaml
   cat >"$scenario" <<EOF
@@ -79,6 +85,13 @@ if case == "collision":
     assert any(r["safety_state"] == "STOPPING" for r in box), "black box: no STOPPING row"
     assert "tau_ext.1" in box[0] and "command.0" in box[0], "black box columns"
     ok(f"black box {files[0].split('/')[-1]}: {len(box)} rows")
+elif case == "tracking":
+    first = next((r for r in rows if r["safety_reason"] == "TRACKING_ERROR"), None)
+    assert first, "no TRACKING_ERROR in safety_reason"
+    t = float(first["t"])
+    assert 1.0 <= t <= 1.2, f"TRACKING_ERROR at t = {t} s, expected within 200 ms of the push at 1 s (rmc sim: 52 ms)"
+    assert not any(r["safety_reason"] == "COLLISION" for r in rows), "COLLISION with collision detection off"
+    ok(f"TRACKING_ERROR at t = {t:.3f} s (push at 1 s, limit 0.05 rad)")
 else:
     low = min(float(r["q.3"]) for r in rows)
     assert low >= -3.0718, f"q.3 reached {low} rad, beyond the URDF limit -3.0718"

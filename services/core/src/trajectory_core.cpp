@@ -20,6 +20,7 @@ TrajectoryCore::TrajectoryCore(TrajectoryCoreConfig config) : config_(std::move(
   q_d_ = Eigen::VectorXd::Zero(n_);
   qd_d_ = q_d_;
   qdd_d_ = q_d_;
+  q_measured_ = q_d_;
   service_state_ = tr::service_state::kRunning;   // ready: the bridge waits for RUNNING peers
   setDetail("ready: waiting for the bridge's joint_state");
 }
@@ -49,6 +50,7 @@ void TrajectoryCore::holdMeasured(const char* why) {
 
 void TrajectoryCore::produce(std::int64_t step, double t) {
   trajectory_->evaluate(started_ ? t - time_offset_ : 0.0, q_d_, qd_d_, qdd_d_);
+  if (config_.lockstep) stop_hold_.apply(q_d_, qd_d_, qdd_d_);
   tr::Setpoint& m = out_[out_count_++];
   m.robot.assign(config_.robot);
   m.session = session_;
@@ -83,6 +85,7 @@ InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t 
     last_supervisor_state_ = m.supervisor_state;
     protective_stops_ = m.protective_stops;
     stopping_seen_ = false;
+    stop_hold_ = rmc::sim::ProtectiveStopHold{};
     service_state_ = tr::service_state::kRunning;
     setDetail("following bridge session %08x", session_);
     // Real time, the bridge restarted: the robot is wherever it is now, not at the start, so hold it there.
@@ -109,6 +112,10 @@ InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t 
       holdMeasured("the bridge stopped the robot");
     }
     last_supervisor_state_ = m.supervisor_state;
+  }
+  if (config_.lockstep) {   // setpoint k answers joint_state k-1 (runSupervisedLoop)
+    m.q.copyTo(q_measured_);
+    stop_hold_.observe(m.supervisor_state, q_measured_);
   }
   last_step_ = m.step;
   const std::int64_t next = m.step + 1;

@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "rmc/sim/closed_loop.hpp"
 #include "rmc/core/input_check.hpp"
 #include "rmc/core/writer_follower.hpp"
 #include "rmc/dynamics/model.hpp"
@@ -63,7 +64,10 @@ class TrajectoryCore {
   TrajectoryCoreConfig config_;
   int n_;
   std::unique_ptr<rmc::sim::Trajectory> trajectory_;
-  Eigen::VectorXd q_d_, qd_d_, qdd_d_;
+  Eigen::VectorXd q_d_, qd_d_, qdd_d_, q_measured_;
+  // Lockstep: after a protective stop the setpoint holds where the robot came to rest, exactly as rmc sim's
+  // supervised loop does (the same class), so a lockstep run equals rmc sim through stops.
+  rmc::sim::ProtectiveStopHold stop_hold_;
   tr::JointState state_{};
   WriterFollower bridge_;
   std::array<tr::Setpoint, 2> out_{};
