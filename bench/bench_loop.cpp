@@ -489,7 +489,7 @@ LoopResult runRealTimeLoop(const Options& options, const BenchConfig& config, in
       if (before.empty() && elapsed >= cpu_begin_s) {
         before = sampleLaunch(launch.pid);
         before_wall = elapsed;
-      } else if (after.empty() && elapsed >= cpu_end_s + 2.0) {   // + the launch's own start-up before t = 0
+      } else if (after.empty() && elapsed >= cpu_end_s) {   // 1 s before the end (+ the launch's start-up before t = 0)
         after = sampleLaunch(launch.pid);
         after_wall = elapsed;
       }
