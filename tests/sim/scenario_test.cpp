@@ -409,3 +409,37 @@ TEST(ScenarioRun, PayloadAndDisturbanceReachThePlantOnly) {
 }
 
 }  // namespace
+
+// Issue 10, item 13: a repeated key and a second YAML document were ignored; a non-finite plant state ran on with
+// exit 0. Each is an error now.
+TEST(ScenarioErrors, ARepeatedKeyIsAnErrorNamingItsPathAndLine) {
+  const std::vector<std::string> errors = errorsOf(std::string(kMinimalPlanar2) + "duration_s: 5\n");
+  ASSERT_FALSE(errors.empty());
+  EXPECT_NE(joinedErrors(errors).find("duration_s: the key appears twice in its map (line 6)"), std::string::npos)
+      << joinedErrors(errors);
+  const std::vector<std::string> nested =
+      errorsOf("robot: planar2.urdf\nduration_s: 0.5\ntrajectory: {hold: {target: [0.2, -0.1], target: [0, 0]}}\n"
+               "controller: {scheme: test_pd_gravity}\n");
+  EXPECT_NE(joinedErrors(nested).find("trajectory.hold.target: the key appears twice"), std::string::npos)
+      << joinedErrors(nested);
+}
+
+TEST(ScenarioErrors, ASecondYamlDocumentIsAnError) {
+  const std::vector<std::string> errors = errorsOf(std::string(kMinimalPlanar2) + "---\nduration_s: 5\n");
+  ASSERT_FALSE(errors.empty());
+  EXPECT_NE(joinedErrors(errors).find("2 YAML documents"), std::string::npos) << joinedErrors(errors);
+}
+
+TEST(ScenarioErrors, ANonFinitePlantStateEndsTheRunWithAnErrorNamingTheJoint) {
+  // Accepted by the loader (finite numbers), but the plant's state overflows at once.
+  const Scenario s = load(std::string(kMinimalPlanar2) + "plant: {disturbance_torque: [1e308, 1e308]}\n");
+  try {
+    rmc::sim::RunOptions unsupervised;
+    unsupervised.supervised = false;
+    rmc::sim::runScenario(s, unsupervised);
+    FAIL() << "the run did not stop";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the plant's state is not finite at step"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("of joint"), std::string::npos) << e.what();
+  }
+}

@@ -1,11 +1,31 @@
 #include "rmc/sim/closed_loop.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 #include <limits>
 
 #include "rmc/transport/messages.hpp"
 
 namespace rmc::sim {
+
+namespace {
+// A plant whose state is no longer finite (gravity, payload, friction or disturbance of 1e308, an initial state of
+// 1e30, ...) ends the run with an error naming the step, the joint and the value, instead of recording NaN.
+void requireFiniteState(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const rmc::dynamics::Model& model,
+                        long k, double t) {
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    const bool q_bad = !std::isfinite(q[i]);
+    if (!q_bad && std::isfinite(qd[i])) continue;
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "the plant's state is not finite at step %ld (t = %.6g s): %s of joint %s is %g; check the "
+                  "scenario's gravity, payload, friction, disturbance, initial state and gains for implausible values",
+                  k, t, q_bad ? "q" : "qd", model.joint_names[static_cast<std::size_t>(i)].c_str(), q_bad ? q[i] : qd[i]);
+    throw std::runtime_error(text);
+  }
+}
+}  // namespace
 
 RunRecord runClosedLoop(Plant& plant,
                         rmc::control::ControlLaw& law,
@@ -31,6 +51,7 @@ RunRecord runClosedLoop(Plant& plant,
     const double t = static_cast<double>(k) * dt;
     q = plant.q();
     qd = plant.qd();
+    requireFiniteState(q, qd, plant.model(), k, t);
     setpoint(t, q_d, qd_d, qdd_d);
     const rmc::control::ControlInput input{k, t, dt, q, qd, q_d, qd_d, qdd_d, estimate};
     double v = std::numeric_limits<double>::quiet_NaN();
@@ -121,6 +142,7 @@ RunRecord runSupervisedLoop(Plant& plant,
     const double t = static_cast<double>(k) * dt;
     q = plant.q();
     qd = plant.qd();
+    requireFiniteState(q, qd, plant.model(), k, t);
     const std::uint8_t seen = supervisor.state();        // what joint_state k carries (after cycle k-1)
     if (k > 0) hold.observe(seen_previous, q_previous);  // setpoint k answers joint_state k-1
     setpoint(t, q_d, qd_d, qdd_d);

@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <numbers>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "rmc/dynamics/inertial_parameters.hpp"
@@ -820,15 +822,52 @@ long Scenario::steps() const {
   return std::lround(duration_s * rate_hz);
 }
 
-Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError({path + ": cannot open the scenario file"});
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError({path + ": " + e.what()});
+namespace {
+// yaml-cpp keeps a repeated key (the loader would read the first and ignore the other) and loads only the first
+// document of a file: both are errors, naming the key path and its line.
+void duplicateKeys(const YAML::Node& node, const std::string& where, std::vector<std::string>& errors) {
+  if (node.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& entry : node) {
+      const std::string key = entry.first.Scalar();
+      const std::string path = where.empty() ? key : where + "." + key;
+      if (!seen.insert(key).second)
+        errors.push_back(path + ": the key appears twice in its map (line " + std::to_string(entry.first.Mark().line + 1) +
+                         "); expected each key once");
+      duplicateKeys(entry.second, path, errors);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) duplicateKeys(node[i], where + "[" + std::to_string(i) + "]", errors);
   }
+}
+
+YAML::Node loadOneDocument(const std::string& text, const std::string& source) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError({source + ": " + e.what()});
+  }
+  if (documents.size() > 1)
+    throw ScenarioError({source + ": " + std::to_string(documents.size()) +
+                         " YAML documents (separated by ---); expected one scenario per file"});
+  YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
+  std::vector<std::string> errors;
+  duplicateKeys(root, "", errors);
+  if (!errors.empty()) {
+    for (std::string& e : errors) e = source + ": " + e;
+    throw ScenarioError(errors);
+  }
+  return root;
+}
+}  // namespace
+
+Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options) {
+  std::ifstream in(path);
+  if (!in || fs::is_directory(path)) throw ScenarioError({path + ": cannot open the scenario file"});
+  std::stringstream text;
+  text << in.rdbuf();
+  const YAML::Node root = loadOneDocument(text.str(), path);
   return loadFromNode(root, fs::path(path).parent_path().string(), options, path);
 }
 
@@ -836,12 +875,7 @@ Scenario loadScenarioString(const std::string& yaml,
                             const std::string& base_directory,
                             const ScenarioOptions& options,
                             const std::string& source_name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError({source_name + ": " + e.what()});
-  }
+  const YAML::Node root = loadOneDocument(yaml, source_name);
   return loadFromNode(root, base_directory, options, source_name);
 }
 
