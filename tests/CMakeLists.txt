@@ -65,6 +65,12 @@ if(RMC_SIM_TESTS)
   rmc_add_gtest(rmc_test_sim ${RMC_SIM_TESTS})
   target_link_libraries(rmc_test_sim PRIVATE rmc::control rmc::sim nlohmann_json::nlohmann_json)
   add_dependencies(rmc_test_sim rmc)
+  # Seeded scenario fuzzing, bounded in cases (600) and time (60 s) (label fuzz; issue 10).
+  add_executable(rmc_test_scenario_fuzz sim/scenario_fuzz.cpp)
+  target_link_libraries(rmc_test_scenario_fuzz PRIVATE rmc::control rmc::sim rmc_warnings GTest::gtest GTest::gtest_main)
+  target_compile_definitions(rmc_test_scenario_fuzz PRIVATE ${RMC_TEST_DEFINITIONS})
+  gtest_discover_tests(rmc_test_scenario_fuzz DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300 LABELS fuzz)
 endif()
 
 # The services' cores (fault logic with an injected clock, no DDS): controller, estimator, trajectory, bridge.
