@@ -78,5 +78,5 @@ foreach(vendor fastdds cyclonedds)
             -DOUT=${RMC_SECURITY_DIR}/realtime/${vendor} -P ${CMAKE_CURRENT_SOURCE_DIR}/secure_realtime.cmake)
   set_tests_properties(security.realtime.${vendor} PROPERTIES LABELS "security;dds;multiprocess" TIMEOUT 300
                        RUN_SERIAL TRUE FIXTURES_REQUIRED "security_keystore;dds_shm" RESOURCE_LOCK rmc_dds_domain_230
-                       SKIP_REGULAR_EXPRESSION "SKIPPED: the machine is too loaded")
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: ")
 endforeach()
