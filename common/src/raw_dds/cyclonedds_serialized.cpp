@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "../transport/cyclonedds/log_sink.hpp"
 #include "rmc_cyclone/rmc_msgs.h"
 #include "ros2_cyclone/ros2_msgs.h"
 #include "serialized_backends.hpp"
@@ -189,6 +190,7 @@ class Participant final : public SerializedParticipant {
   explicit Participant(const tr::ParticipantOptions& options) {
     if (options.domain_id < 0 || options.domain_id > 232)
       throw std::runtime_error("Cyclone DDS: domain id must be 0..232, got " + std::to_string(options.domain_id));
+    rmc::transport::cyclonedds::sendCycloneLogToStderr();   // the vendor's log lines: stderr, rate limited
     const std::string config = configFor(options);
     if (!config.empty()) {
       dds_entity_t domain = dds_create_domain(static_cast<dds_domainid_t>(options.domain_id), config.c_str());

@@ -16,6 +16,7 @@
 
 #include "../backends.hpp"
 #include "convert.hpp"
+#include "log_sink.hpp"
 #include "qos_mapping.hpp"
 
 namespace rmc::transport {
@@ -116,6 +117,7 @@ class DomainRegistry {
 
   // `config` empty: Cyclone's default (CYCLONEDDS_URI). Returns the participant entity; throws on failure.
   dds_entity_t createParticipant(int domain_id, const std::string& config, const dds_qos_t* qos) {
+    sendCycloneLogToStderr();
     const std::lock_guard lock(mutex_);
     auto [it, inserted] = domains_.try_emplace(domain_id);
     Domain& domain = it->second;
