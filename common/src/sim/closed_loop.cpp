@@ -25,6 +25,24 @@ void requireFiniteState(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, con
     throw std::runtime_error(text);
   }
 }
+// One row of the run record (both loops record the same columns; the supervised loop adds its own).
+void appendRow(RunRecord& record, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+               const Eigen::VectorXd& q_d, const Eigen::VectorXd& qd_d, const Eigen::VectorXd& qdd_d,
+               const Eigen::VectorXd& applied, double v, const rmc::control::Estimate& estimate, bool saturated) {
+  record.t.push_back(t);
+  record.q.push_back(q);
+  record.qd.push_back(qd);
+  record.q_d.push_back(q_d);
+  record.qd_d.push_back(qd_d);
+  record.qdd_d.push_back(qdd_d);
+  record.tau.push_back(applied);
+  record.lyapunov.push_back(v);
+  record.phi_hat.push_back(estimate.phi_hat);
+  record.delta_hat.push_back(estimate.delta_hat);
+  record.d_hat.push_back(estimate.d_hat);
+  record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon : std::numeric_limits<double>::quiet_NaN());
+  record.saturated.push_back(saturated ? 1 : 0);
+}
 }  // namespace
 
 RunRecord runClosedLoop(Plant& plant,
@@ -67,20 +85,8 @@ RunRecord runClosedLoop(Plant& plant,
     const Eigen::VectorXd& applied = plant.step(output.tau, dt);
     tau_previous = applied;
 
-    record.t.push_back(t);
-    record.q.push_back(q);
-    record.qd.push_back(qd);
-    record.q_d.push_back(q_d);
-    record.qd_d.push_back(qd_d);
-    record.qdd_d.push_back(qdd_d);
-    record.tau.push_back(applied);
-    record.lyapunov.push_back(v);
-    record.phi_hat.push_back(estimate.phi_hat);
-    record.delta_hat.push_back(estimate.delta_hat);
-    record.d_hat.push_back(estimate.d_hat);
-    record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon
-                                                       : std::numeric_limits<double>::quiet_NaN());
-    record.saturated.push_back(output.saturated || plant.lastStepClamped() ? 1 : 0);
+    appendRow(record, t, q, qd, q_d, qd_d, qdd_d, applied, v, estimate,
+              output.saturated || plant.lastStepClamped());
   }
   return record;
 }
@@ -187,21 +193,8 @@ RunRecord runSupervisedLoop(Plant& plant,
     const Eigen::VectorXd& applied = plant.step(tau_out, dt);
     tau_previous = applied;
 
-    record.t.push_back(t);
-    record.q.push_back(q);
-    record.qd.push_back(qd);
-    record.q_d.push_back(q_d);
-    record.qd_d.push_back(qd_d);
-    record.qdd_d.push_back(qdd_d);
-    record.tau.push_back(applied);
-    record.lyapunov.push_back(v);
-    record.phi_hat.push_back(estimate.phi_hat);
-    record.delta_hat.push_back(estimate.delta_hat);
-    record.d_hat.push_back(estimate.d_hat);
-    record.epsilon.push_back(estimate.delta_hat.size() ? estimate.epsilon
-                                                       : std::numeric_limits<double>::quiet_NaN());
-    record.saturated.push_back(
-        output.saturated || plant.lastStepClamped() || supervisor.lastCycleClamped() ? 1 : 0);
+    appendRow(record, t, q, qd, q_d, qd_d, qdd_d, applied, v, estimate,
+              output.saturated || plant.lastStepClamped() || supervisor.lastCycleClamped());
     record.safety_state.push_back(supervisor.state());
     record.safety_reason.push_back(supervisor.stopReason());
     record.tau_ext.push_back(supervisor.externalTorque());

@@ -67,7 +67,7 @@ void BridgeCore::beginCycle(std::int64_t k, double t, const Eigen::VectorXd& q, 
   state.protective_stops = protective_stops_;
   // After cycle k-1 (the run record's row k-1): why the supervisor is not ACTIVE, and the collision observer's
   // estimate of the external torques.
-  state.safety_reason = supervisor_->stopReason();
+  state.safety_reason = lastReason();
   state.tau_ext.assign(supervisor_->externalTorque());
 }
 
@@ -255,18 +255,9 @@ void BridgeCore::driverError(std::int64_t step, const char* what) {
 void BridgeCore::drainSupervisor() {
   SupervisorEvent e;
   while (supervisor_->popEvent(e)) {
-    if (e.to_state != e.from_state) {
-      // The cause of the state the robot is in: the protective stop's reason through STOPPING and the HOLD that
-      // follows it, NONE once commands are applied again.
-      if (e.to_state == tr::supervisor::kStopping || e.to_state == tr::supervisor::kFault) {
-        ++protective_stops_;
-        last_reason_ = e.reason;
-      } else if (e.to_state == tr::supervisor::kActive) {
-        last_reason_ = tr::reason::kNone;
-      } else if (e.from_state == tr::supervisor::kInit || e.reason == tr::reason::kReset) {
-        last_reason_ = e.reason;
-      }
-    }
+    if (e.to_state != e.from_state &&
+        (e.to_state == tr::supervisor::kStopping || e.to_state == tr::supervisor::kFault))
+      ++protective_stops_;
     pushEvent(e);
   }
 }

@@ -90,8 +90,8 @@ class BridgeCore {
   // Supervisor transitions and the bridge's own warnings, oldest first.
   bool popEvent(SupervisorEvent& event);
   std::uint32_t protectiveStops() const { return protective_stops_; }
-  // The cause of the current state (joint_state.safety_reason): NONE while ACTIVE.
-  std::uint16_t lastReason() const { return last_reason_; }
+  // The cause of the current state (joint_state.safety_reason): the supervisor's stop reason, NONE while ACTIVE.
+  std::uint16_t lastReason() const { return supervisor_->stopReason(); }
   const tr::Name& commandingController() const { return commanding_; }
 
  private:
@@ -138,7 +138,6 @@ class BridgeCore {
   std::array<SupervisorEvent, 64> events_{};
   std::size_t event_head_ = 0, event_count_ = 0;
   std::uint32_t protective_stops_ = 0;
-  std::uint16_t last_reason_ = 0;
 };
 
 }  // namespace rmc::bridge
