@@ -207,7 +207,7 @@ set_tests_properties(dds.lockstep.every_start_order PROPERTIES LABELS "dds;multi
 
 # Real-time multi-process tests (kill -9, hot standby, garbage): timing-sensitive, so they run alone.
 add_executable(rmc_test_realtime dds/realtime_test.cpp)
-target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc::raw_dds rmc_warnings GTest::gtest GTest::gtest_main)
+target_link_libraries(rmc_test_realtime PRIVATE rmc::transport_all rmc_warnings GTest::gtest GTest::gtest_main)
 target_compile_definitions(rmc_test_realtime PRIVATE ${RMC_TEST_DEFINITIONS})
 target_include_directories(rmc_test_realtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)

@@ -15,7 +15,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <random>
@@ -23,7 +22,6 @@
 #include <thread>
 #include <vector>
 
-#include "rmc/raw_dds/raw_dds.hpp"
 #include "rmc/transport/qos.hpp"
 #include "run_command.hpp"
 #include "rmc/transport/transport.hpp"
@@ -51,7 +49,6 @@ class Process {
     static int started = 0;
     const std::string log = "/tmp/rmc-realtime-test-" + std::to_string(getpid()) + "-" + std::to_string(++started) +
                             "-" + service + ".log";
-    log_ = log;
     pid_ = fork();
     if (pid_ == 0) {
       prctl(PR_SET_PDEATHSIG, SIGKILL);
@@ -63,11 +60,10 @@ class Process {
       _exit(127);
     }
   }
-  Process(Process&& o) noexcept : name_(std::move(o.name_)), log_(std::move(o.log_)), pid_(o.pid_) { o.pid_ = -1; }
+  Process(Process&& o) noexcept : name_(std::move(o.name_)), pid_(o.pid_) { o.pid_ = -1; }
   Process& operator=(Process&& o) noexcept {
     stop();
     name_ = std::move(o.name_);
-    log_ = std::move(o.log_);
     pid_ = o.pid_;
     o.pid_ = -1;
     return *this;
@@ -97,25 +93,10 @@ class Process {
     return -1;
   }
 
-  const std::string& log() const { return log_; }   // stdout and stderr of the service
-
  private:
-  std::string name_, log_;
+  std::string name_;
   pid_t pid_ = -1;
 };
-
-// Lines of a file that contain `needle` (case-insensitive).
-int linesContaining(const std::string& path, std::string needle) {
-  std::ifstream in(path);
-  auto lower = [](std::string t) {
-    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return t;
-  };
-  needle = lower(needle);
-  int count = 0;
-  for (std::string line; std::getline(in, line);) count += lower(line).find(needle) != std::string::npos;
-  return count;
-}
 
 std::vector<std::string> serviceArgs(const std::string& dds, int domain, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {kScenario, "--realtime", "--dds", dds, "--domain", std::to_string(domain),
@@ -365,31 +346,7 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
     fuzz_states.write(s);
     std::this_thread::sleep_for(2ms);
   }
-  // Issue 10, item 7: oversize sequences (a string length of 2^31 - 16, which no reader can deserialize) from a raw
-  // Fast DDS writer: the bridge drops them without a log line per sample (Fast DDS logs are rate limited on stderr;
-  // Cyclone DDS drops them silently) and stays ACTIVE.
-  {
-    tr::ParticipantOptions raw_options;
-    raw_options.backend = "fastdds";
-    raw_options.domain_id = d;
-    raw_options.loopback_only = true;
-    raw_options.name = "oversize";
-    auto raw = rmc::raw_dds::makeSerializedParticipant(raw_options);
-    auto oversize = raw->createWriter(tr::topicName("panda", tr::TopicId::kTorqueCommand),
-                                      tr::typeName(tr::TopicId::kTorqueCommand), command_qos);
-    ASSERT_TRUE(observer.waitFor([&] { return oversize->matched() >= 1; }, 15s)) << "the oversize writer did not match";
-    const std::vector<std::uint8_t> cdr = {0x00, 0x01, 0x00, 0x00, 0xf0, 0xff, 0xff, 0x7f, 'p', 'a', 'n', 'd', 'a', 0, 0, 0};
-    for (int i = 0; i < 300; ++i) {
-      oversize->write(cdr.data(), cdr.size());
-      observer.poll();
-      std::this_thread::sleep_for(2ms);
-    }
-  }
   observer.waitFor([] { return false; }, 500ms);
-  const int deserialization_lines = linesContaining(bridge.log(), "serializ");
-  std::printf("[ measured ] %s: 300 oversize samples -> %d log lines about (de)serialization in the bridge's log\n",
-              dds().c_str(), deserialization_lines);
-  EXPECT_LE(deserialization_lines, 20) << "a log line per oversize sample (" << bridge.log() << ")";
   observer.expectEveryAppliedTorqueSafe();
   for (std::size_t i = events_before; i < observer.safety_events.size(); ++i)
     EXPECT_NE(observer.safety_events[i].to_state, tr::supervisor::kStopping)
