@@ -8,6 +8,7 @@ add_executable(rmc
   manifest.cpp
   goal_command.cpp
   safety_command.cpp
+  param_command.cpp
   operator_transport.cpp
 )
 target_link_libraries(rmc PRIVATE rmc::dynamics rmc::control rmc::sim rmc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog

@@ -17,6 +17,8 @@ void registerLaunchCommands(CLI::App& app);
 void registerGoalCommands(CLI::App& app);
 // rmc safety: operator safety requests to the bridge (safety_command.cpp)
 void registerSafetyCommands(CLI::App& app);
+// `rmc param`, `rmc switch`, `rmc payload`: live parameters, scheme switching, payload (param_command.cpp).
+void registerParamCommands(CLI::App& app);
 // `rmc record`: rmc's topics (and the ROS 2 mirror's) into an MCAP file; --csv: a recording's run record.
 void registerRecordCommands(CLI::App& app);
 // `rmc replay`: republishes an MCAP recording on DDS with its timing.

@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   rmc::cli::registerLaunchCommands(app);
   rmc::cli::registerGoalCommands(app);
   rmc::cli::registerSafetyCommands(app);
+  rmc::cli::registerParamCommands(app);
   rmc::cli::registerRecordCommands(app);
   rmc::cli::registerReplayCommands(app);
   rmc::cli::registerViewCommands(app);

@@ -112,9 +112,11 @@ decltype(auto) withTopic(tr::TopicId topic, Visitor&& visitor) {
     case Id::kStatus: return visitor.template operator()<Id::kStatus>();
     case Id::kSafetyEvent: return visitor.template operator()<Id::kSafetyEvent>();
     case Id::kSafetyRequest: return visitor.template operator()<Id::kSafetyRequest>();
-    case Id::kDiagnostics: break;
+    case Id::kDiagnostics: return visitor.template operator()<Id::kDiagnostics>();
+    case Id::kParameterRequest: return visitor.template operator()<Id::kParameterRequest>();
+    case Id::kParameterReply: break;
   }
-  return visitor.template operator()<Id::kDiagnostics>();
+  return visitor.template operator()<Id::kParameterReply>();
 }
 
 std::string validTopicKeys() {

@@ -2,7 +2,7 @@
 file(GLOB RMC_SERVICE_CORE_SOURCES CONFIGURE_DEPENDS core/src/*.cpp)
 add_library(rmc_service_core ${RMC_SERVICE_CORE_SOURCES})
 target_include_directories(rmc_service_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(rmc_service_core PUBLIC rmc::control rmc::dynamics rmc::transport rmc::sim spdlog::spdlog PRIVATE rmc_warnings)
+target_link_libraries(rmc_service_core PUBLIC rmc::control rmc::dynamics rmc::transport rmc::sim spdlog::spdlog PRIVATE yaml-cpp rmc_warnings)
 
 # Bridge core: the driver interface, the plugin loader and the safety supervisor (transport-free).
 file(GLOB RMC_BRIDGE_CORE_SOURCES CONFIGURE_DEPENDS bridge/src/*.cpp)
@@ -21,7 +21,7 @@ target_include_directories(rmc_driver_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/br
 target_link_libraries(rmc_driver_sim PRIVATE rmc::sim rmc::dynamics rmc_warnings)
 
 # What every service shares (options, status, logging), and the recorder used by `rmc launch`.
-add_library(rmc_service_common common/service.cpp kit/kit.cpp recorder/recorder.cpp)
+add_library(rmc_service_common common/service.cpp kit/kit.cpp kit/live_parameters.cpp recorder/recorder.cpp)
 target_include_directories(rmc_service_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rmc_service_common
   PUBLIC rmc::transport_all rmc_service_core rmc::rt rmc::sim rmc::control rmc::dynamics yaml-cpp CLI11::CLI11

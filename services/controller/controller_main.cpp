@@ -8,6 +8,8 @@
 //                                                   the strength (--strength) in every command (hot standby)
 //   out  rmc/<robot>/diagnostics     Diagnostics    BE, keep last 10
 //   out  rmc/<robot>/status          ServiceStatus  reliable, transient local, lease 1 s
+//   in   rmc/<robot>/parameter_request  ParameterRequest  reliable, keep all (rmc param / switch / payload)
+//   out  rmc/<robot>/parameter_reply    ParameterReply    reliable, keep all
 //   Lockstep: the control-loop topics are reliable keep-all; step k runs on joint_state k, setpoint k and
 //   estimate k-1 exactly (scheme.hpp's timing contract), so the run equals `rmc sim`.
 //
@@ -16,6 +18,7 @@
 // k is computed and written on the vendor's receive thread as soon as the state arrives (one thread wake-up per
 // hop, as ddsperf's pong answers).
 #include "../kit/kit.hpp"
+#include "../kit/live_parameters.hpp"
 #include "rmc/core/controller_core.hpp"
 
 namespace rmc::services {
@@ -34,6 +37,22 @@ class ControllerService {
     state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
     setpoint_sub_ = kit_.subscribe<tr::TopicId::kSetpoint>(setup.qos[tr::TopicId::kSetpoint], [this] { onSetpoint(); });
     estimate_sub_ = kit_.subscribe<tr::TopicId::kEstimate>(setup.qos[tr::TopicId::kEstimate], [this] { onEstimate(); });
+    parameters_ = std::make_unique<LiveParameterEndpoint>(
+        kit_, setup.scenario.controller_model,
+        LiveParameterEndpoint::Core{
+            [this]() -> const rmc::control::SchemeDefinition& { return core_.scheme(); },
+            [this]() -> const rmc::control::ParameterValues& { return core_.gains(); },
+            [this](const rmc::control::SchemeDefinition& scheme, rmc::control::ParameterValues gains,
+                   std::shared_ptr<const rmc::dynamics::Model> model, std::int64_t at_step, std::uint64_t tag,
+                   const std::string& what) {
+              std::string error;
+              auto change = core_.prepareChange(scheme, std::move(gains), std::move(model), at_step, tag, what, error);
+              if (!change) return error;
+              if (!core_.scheduleChange(std::move(change))) return std::string("another change is pending");
+              return std::string();
+            },
+            [this](std::uint64_t& tag, std::int64_t& step) { return core_.takeApplied(tag, step); },
+            [this] { return core_.changePending(); }});
   }
 
   int run() {
@@ -125,6 +144,7 @@ class ControllerService {
   }
 
   bool housekeeping(std::int64_t now) {
+    parameters_->poll();
     {
       const std::lock_guard lock(kit_.mutex());
       core_.tick(now);
@@ -148,6 +168,7 @@ class ControllerService {
   std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> state_sub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kSetpoint>> setpoint_sub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kEstimate>> estimate_sub_;
+  std::unique_ptr<LiveParameterEndpoint> parameters_;
   tr::JointState state_in_;
   tr::Setpoint setpoint_in_;
   tr::Estimate estimate_in_;

@@ -6,12 +6,15 @@
 //   in   rmc/<robot>/setpoint     Setpoint       real time: BE, keep last 1, deadline 2 T
 //   out  rmc/<robot>/estimate     Estimate       real time: BE, keep last 1, deadline N T, lease 50 ms
 //   out  rmc/<robot>/status       ServiceStatus  reliable, transient local, lease 1 s
+//   in   rmc/<robot>/parameter_request  ParameterRequest  reliable, keep all (rmc param / switch / payload)
+//   out  rmc/<robot>/parameter_reply    ParameterReply    reliable, keep all
 //   Lockstep: reliable keep-all; estimate_k = update(estimate_{k-1}, joint_state k, setpoint k,
 //   tau_measured of joint_state k = the torque applied over [t_{k-1}, t_k)).
 //
 // The logic is rmc::core::EstimatorCore (services/core/), fed from the data callbacks: estimate k is computed
 // and written on the vendor's receive thread as soon as joint_state k (and setpoint k) are there.
 #include "../kit/kit.hpp"
+#include "../kit/live_parameters.hpp"
 #include "rmc/core/estimator_core.hpp"
 
 namespace rmc::services {
@@ -25,6 +28,22 @@ class EstimatorService {
         estimate_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kEstimate]) {
     state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
     setpoint_sub_ = kit_.subscribe<tr::TopicId::kSetpoint>(setup.qos[tr::TopicId::kSetpoint], [this] { onSetpoint(); });
+    parameters_ = std::make_unique<LiveParameterEndpoint>(
+        kit_, setup.scenario.controller_model,
+        LiveParameterEndpoint::Core{
+            [this]() -> const rmc::control::SchemeDefinition& { return core_.scheme(); },
+            [this]() -> const rmc::control::ParameterValues& { return core_.gains(); },
+            [this](const rmc::control::SchemeDefinition& scheme, rmc::control::ParameterValues gains,
+                   std::shared_ptr<const rmc::dynamics::Model> model, std::int64_t at_step, std::uint64_t tag,
+                   const std::string&) {
+              std::string error;
+              auto change = core_.prepareChange(scheme, std::move(gains), std::move(model), at_step, tag, error);
+              if (!change) return error;
+              if (!core_.scheduleChange(std::move(change))) return std::string("another change is pending");
+              return std::string();
+            },
+            [this](std::uint64_t& tag, std::int64_t& step) { return core_.takeApplied(tag, step); },
+            [this] { return core_.changePending(); }});
   }
 
   int run() {
@@ -96,6 +115,7 @@ class EstimatorService {
   }
 
   bool housekeeping(std::int64_t now) {
+    parameters_->poll();
     {
       const std::lock_guard lock(kit_.mutex());
       core_.tick(now);
@@ -118,6 +138,7 @@ class EstimatorService {
   tr::Publisher<tr::TopicId::kEstimate> estimate_pub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> state_sub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kSetpoint>> setpoint_sub_;
+  std::unique_ptr<LiveParameterEndpoint> parameters_;
   tr::JointState state_in_;
   tr::Setpoint setpoint_in_;
   tr::Estimate message_;

@@ -218,6 +218,8 @@ int dispatch(tr::TopicId t, tr::Participant& p, const Args& a, std::int64_t end_
     case tr::TopicId::kSafetyEvent: return Op<tr::TopicId::kSafetyEvent>::run(p, a, end_ns);
     case tr::TopicId::kSafetyRequest: return Op<tr::TopicId::kSafetyRequest>::run(p, a, end_ns);
     case tr::TopicId::kDiagnostics: return Op<tr::TopicId::kDiagnostics>::run(p, a, end_ns);
+    case tr::TopicId::kParameterRequest: return Op<tr::TopicId::kParameterRequest>::run(p, a, end_ns);
+    case tr::TopicId::kParameterReply: return Op<tr::TopicId::kParameterReply>::run(p, a, end_ns);
   }
   return 2;
 }

@@ -52,6 +52,8 @@ MessageSchema makeRmcSchema(tr::TopicId topic) {
     case tr::TopicId::kSafetyEvent: s.text = rmcMessageText<tr::SafetyEvent>(); break;
     case tr::TopicId::kSafetyRequest: s.text = rmcMessageText<tr::SafetyRequest>(); break;
     case tr::TopicId::kDiagnostics: s.text = rmcMessageText<tr::Diagnostics>(); break;
+    case tr::TopicId::kParameterRequest: s.text = rmcMessageText<tr::ParameterRequest>(); break;
+    case tr::TopicId::kParameterReply: s.text = rmcMessageText<tr::ParameterReply>(); break;
   }
   return s;
 }

@@ -26,6 +26,8 @@ std::size_t messageSize(TopicId topic) {
     case TopicId::kSafetyEvent: return sizeof(SafetyEvent);
     case TopicId::kSafetyRequest: return sizeof(SafetyRequest);
     case TopicId::kDiagnostics: return sizeof(Diagnostics);
+    case TopicId::kParameterRequest: return sizeof(ParameterRequest);
+    case TopicId::kParameterReply: return sizeof(ParameterReply);
   }
   return 0;
 }

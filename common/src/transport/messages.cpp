@@ -87,6 +87,28 @@ const char* name(std::uint16_t value) {
 }
 }  // namespace reason
 
+namespace parameter {
+const char* kindName(std::uint8_t kind) {
+  switch (kind) {
+    case kList: return "list";
+    case kGet: return "get";
+    case kSet: return "set";
+    case kSwitch: return "switch";
+    case kPayloadSet: return "payload set";
+    case kPayloadClear: return "payload clear";
+  }
+  return "unknown";
+}
+const char* resultName(std::uint8_t result) {
+  switch (result) {
+    case kOk: return "OK";
+    case kRefused: return "REFUSED";
+    case kUnknownKey: return "UNKNOWN_KEY";
+  }
+  return "UNKNOWN";
+}
+}  // namespace parameter
+
 namespace {
 
 template <std::size_t N>

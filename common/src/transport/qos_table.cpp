@@ -59,6 +59,8 @@ QosProfile qosFor(TopicId topic, Mode mode, const QosSettings& settings) {
       break;
     case TopicId::kGoal:
     case TopicId::kSafetyRequest:
+    case TopicId::kParameterRequest:
+    case TopicId::kParameterReply:
       q.reliability = Reliability::kReliable;
       q.history = History::kKeepAll;
       q.max_samples = 64;

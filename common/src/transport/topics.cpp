@@ -14,7 +14,8 @@ constexpr TopicInfo kTopicInfo[kTopicCount] = {
     {"estimate", "rmc::msg::Estimate"},        {"torque_command", "rmc::msg::TorqueCommand"},
     {"goal", "rmc::msg::Goal"},                {"status", "rmc::msg::ServiceStatus"},
     {"safety_event", "rmc::msg::SafetyEvent"}, {"safety_request", "rmc::msg::SafetyRequest"},
-    {"diagnostics", "rmc::msg::Diagnostics"}};
+    {"diagnostics", "rmc::msg::Diagnostics"},  {"parameter_request", "rmc::msg::ParameterRequest"},
+    {"parameter_reply", "rmc::msg::ParameterReply"}};
 }  // namespace
 
 const char* topicKey(TopicId topic) { return kTopicInfo[static_cast<std::size_t>(topic)].key; }

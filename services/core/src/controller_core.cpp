@@ -1,5 +1,7 @@
 #include "rmc/core/controller_core.hpp"
 
+#include "rmc/core/live_parameters.hpp"
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -33,7 +35,12 @@ ControllerCore::ControllerCore(ControllerCoreConfig config, LyapunovTruth truth)
   if (!config_.model || !config_.scheme) throw std::invalid_argument("ControllerCore: model and scheme are required");
   const auto& model = *config_.model;
   n_ = model.dof();
+  scheme_ = config_.scheme;
+  previous_scheme_ = scheme_;
+  gains_ = config_.gains;
+  model_ = config_.model;
   law_ = config_.scheme->make_control_law(model, config_.gains);
+  blend_offset_ = Eigen::VectorXd::Zero(model.dof());
   if (config_.scheme->make_estimation_law) {
     has_estimator_ = true;
     // The estimate the law uses at step 0 (and the real-time fallback): the estimation law's initial one.
@@ -102,12 +109,20 @@ InputResult ControllerCore::onSetpoint(const tr::Setpoint& m, std::uint64_t writ
 
 InputResult ControllerCore::onEstimate(const tr::Estimate& m, std::uint64_t writer, std::int64_t now_ns) {
   if (!has_estimator_)
-    return InputResult::make(Verdict::kIgnored, "estimate: scheme %s has no estimation law", config_.scheme->id.c_str());
+    return InputResult::make(Verdict::kIgnored, "estimate: scheme %s has no estimation law", scheme_->id.c_str());
   InputResult check = checkEstimate(m, config_.robot.c_str(), static_cast<std::size_t>(n_));
   if (!check.accepted()) return check;
-  if (m.scheme.view() != config_.scheme->id)
+  // After a switch the estimator may still publish a few estimates of the previous scheme: taken when their
+  // sizes are the new scheme's (the parameter vector is the same), ignored otherwise.
+  const bool previous = previous_scheme_ != scheme_ && m.scheme.view() == previous_scheme_->id;
+  if (m.scheme.view() != scheme_->id && !previous)
     return InputResult::make(Verdict::kRejected, "estimate: scheme \"%s\", expected \"%s\"", m.scheme.c_str(),
-                             config_.scheme->id.c_str());
+                             scheme_->id.c_str());
+  if (previous && (m.phi_hat.size() != static_cast<std::size_t>(initial_estimate_.phi_hat.size()) ||
+                   m.delta_hat.size() != static_cast<std::size_t>(initial_estimate_.delta_hat.size()) ||
+                   m.d_hat.size() != static_cast<std::size_t>(initial_estimate_.d_hat.size())))
+    return InputResult::make(Verdict::kIgnored, "estimate: of the previous scheme %s (switch in progress)",
+                             previous_scheme_->id.c_str());
   if (m.phi_hat.size() != static_cast<std::size_t>(initial_estimate_.phi_hat.size()) ||
       m.delta_hat.size() != static_cast<std::size_t>(initial_estimate_.delta_hat.size()) ||
       m.d_hat.size() != static_cast<std::size_t>(initial_estimate_.d_hat.size()))
@@ -142,7 +157,8 @@ void ControllerCore::startSession(std::uint32_t session) {
 
 bool ControllerCore::lockstepInputsReady() const {
   if (!ofSession(setpoints_->find(state_.step))) return false;
-  return !has_estimator_ || state_.step == 0 || ofSession(estimates_->find(state_.step - 1));
+  return !has_estimator_ || state_.step == 0 || state_.step <= estimator_from_step_ ||
+         ofSession(estimates_->find(state_.step - 1));
 }
 
 void ControllerCore::selectSetpoint(std::int64_t k, std::int64_t& setpoint_step) {
@@ -169,7 +185,7 @@ void ControllerCore::selectSetpoint(std::int64_t k, std::int64_t& setpoint_step)
 void ControllerCore::selectEstimate(std::int64_t k, std::int64_t& estimate_step, bool& degraded) {
   if (!has_estimator_) return;
   if (config_.lockstep) {
-    if (k > 0) copyEstimate(*estimates_->find(k - 1), estimate_);
+    if (k > 0 && k > estimator_from_step_) copyEstimate(*estimates_->find(k - 1), estimate_);
     estimate_step = k - 1;
     return;
   }
@@ -230,6 +246,7 @@ bool ControllerCore::step(std::int64_t now_ns, tr::TorqueCommand& command, tr::D
   bool degraded = false;
   selectSetpoint(k, setpoint_step);
   selectEstimate(k, estimate_step, degraded);
+  if (pending_change_ && (pending_change_->at_step < 0 || k >= pending_change_->at_step)) installChange(k);
 
   const ctl::ControlInput input{static_cast<long>(k), state_.t, state_.period, q_, qd_, q_d_, qd_d_, qdd_d_,
                                 estimate_};
@@ -239,6 +256,12 @@ bool ControllerCore::step(std::int64_t now_ns, tr::TorqueCommand& command, tr::D
     v = law_->lyapunov(lyapunov_input);
   }
   law_->compute(input, output_);
+  if (blend_left_ > 0) {
+    // Bumpless: the torque goes from the last applied one to the new law's along a linear ramp of the offset.
+    const double weight = static_cast<double>(blend_left_) / static_cast<double>(blend_total_);
+    output_.tau += weight * blend_offset_;
+    --blend_left_;
+  }
   const bool finite = output_.tau.allFinite();
 
   command.robot.assign(config_.robot);
@@ -285,6 +308,99 @@ bool ControllerCore::step(std::int64_t now_ns, tr::TorqueCommand& command, tr::D
   return true;
 }
 
+std::unique_ptr<LawChange> ControllerCore::prepareChange(const ctl::SchemeDefinition& scheme, ctl::ParameterValues gains,
+                                                         std::shared_ptr<const rmc::dynamics::Model> model,
+                                                         std::int64_t at_step, std::uint64_t tag, std::string what,
+                                                         std::string& error) const {
+  auto change = std::make_unique<LawChange>();
+  change->scheme = &scheme;
+  change->gains = std::move(gains);
+  change->model = model ? std::move(model) : owned_model_;
+  const rmc::dynamics::Model& m = change->model ? *change->model : *model_;
+  if (m.dof() != n_) {
+    error = "the model has " + std::to_string(m.dof()) + " joints, the controller's " + std::to_string(n_);
+    return nullptr;
+  }
+  change->at_step = at_step;
+  change->tag = tag;
+  change->what = std::move(what);
+  try {
+    change->law = scheme.make_control_law(m, change->gains);
+    if (scheme.make_estimation_law) {
+      change->has_estimator = true;
+      auto estimation = scheme.make_estimation_law(m, change->gains);
+      estimation->initialize(config_.initial_estimate, change->initial_estimate);
+      change->nominal_estimate = change->initial_estimate;
+      if (config_.initial_estimate != ctl::InitialEstimate::kNominal)
+        estimation->initialize(ctl::InitialEstimate::kNominal, change->nominal_estimate);
+    }
+  } catch (const std::exception& e) {
+    error = std::string("the ") + scheme.id + " law refused its parameters: " + e.what();
+    return nullptr;
+  }
+  change->start_estimate = change->initial_estimate;
+  return change;
+}
+
+bool ControllerCore::scheduleChange(std::unique_ptr<LawChange> change) {
+  if (pending_change_ || !change) return false;
+  pending_change_ = std::move(change);
+  if (session_ == 0 || state_.step < 0) installChange(-1);
+  return true;
+}
+
+void ControllerCore::installChange(std::int64_t k) {
+  LawChange& c = *pending_change_;
+  // The estimate in use, carried over to the new scheme where the members match (no allocation: same sizes).
+  carryOverEstimate(estimate_, c.start_estimate);
+  std::swap(estimate_, c.start_estimate);
+  std::swap(initial_estimate_, c.initial_estimate);
+  std::swap(nominal_estimate_, c.nominal_estimate);
+  law_.swap(c.law);
+  std::swap(gains_, c.gains);
+  previous_scheme_ = scheme_;
+  scheme_ = c.scheme;
+  const bool had_estimator = has_estimator_;
+  has_estimator_ = c.has_estimator;
+  if (has_estimator_ && !had_estimator) estimator_from_step_ = k;
+  if (c.model) {
+    owned_model_.swap(c.model);
+    model_ = owned_model_.get();
+  }
+  // The new law starts from the measured state; the torque blends from the last one applied (the bridge's
+  // tau_measured of this joint_state: the torque over [t_{k-1}, t_k)), when our torques were being applied.
+  if (k >= 0) law_->reset(q_);
+  blend_left_ = 0;
+  if (k >= 0 && state_.supervisor_state == tr::supervisor::kActive &&
+      state_.tau_measured.size() == static_cast<std::size_t>(n_)) {
+    const ctl::ControlInput input{static_cast<long>(k), state_.t, state_.period, q_, qd_, q_d_, qd_d_, qdd_d_,
+                                  estimate_};
+    // The offset is measured on the new law's torque at this step, with this step's setpoint and estimate.
+    law_->compute(input, output_);
+    law_->reset(q_);
+    for (int i = 0; i < n_; ++i)
+      blend_offset_[i] = state_.tau_measured[static_cast<std::size_t>(i)] - output_.tau[i];
+    blend_total_ = std::max<std::int64_t>(1, std::llround(config_.blend_s / std::max(1e-6, state_.period)));
+    blend_left_ = blend_offset_.allFinite() ? blend_total_ : 0;
+  }
+  retired_change_ = std::move(pending_change_);
+  applied_tag_ = retired_change_->tag;
+  applied_step_ = k;
+  applied_ = true;
+  status_version_++;
+  updateStatus(now_ns_);
+}
+
+bool ControllerCore::takeApplied(std::uint64_t& tag, std::int64_t& step) {
+  if (!applied_) return false;
+  applied_ = false;
+  tag = applied_tag_;
+  step = applied_step_;
+  if (retired_change_) last_change_ = retired_change_->what;
+  retired_change_.reset();
+  return true;
+}
+
 void ControllerCore::tick(std::int64_t now_ns) {
   now_ns_ = now_ns;
   if (config_.lockstep || session_ == 0) return;
@@ -306,7 +422,7 @@ void ControllerCore::updateStatus(std::int64_t now_ns) {
   } else if (law_fault_) {
     service_state_ = tr::service_state::kDegraded;
     formatText(detail_, "the %s law's torque is not finite at step %lld: commanding a stop (controller fault)",
-               config_.scheme->id.c_str(), static_cast<long long>(last_step_));
+               scheme_->id.c_str(), static_cast<long long>(last_step_));
   } else if (degraded_estimate_) {
     service_state_ = tr::service_state::kDegraded;
     formatText(detail_, "estimate missing or older than its deadline: using the nominal model");
@@ -317,8 +433,12 @@ void ControllerCore::updateStatus(std::int64_t now_ns) {
                session_);
   } else {
     service_state_ = tr::service_state::kRunning;
-    formatText(detail_, "running %s, strength %d, following bridge session %08x", config_.scheme->id.c_str(),
-               config_.strength, session_);
+    if (applied_step_ >= 0 || !last_change_.empty())
+      formatText(detail_, "running %s, strength %d, following bridge session %08x; last change at step %lld",
+                 scheme_->id.c_str(), config_.strength, session_, static_cast<long long>(applied_step_));
+    else
+      formatText(detail_, "running %s, strength %d, following bridge session %08x", scheme_->id.c_str(),
+                 config_.strength, session_);
   }
   if (service_state_ != before || !(detail_ == previous)) ++status_version_;
 }

@@ -1,5 +1,7 @@
 #include "rmc/core/estimator_core.hpp"
 
+#include "rmc/core/live_parameters.hpp"
+
 #include <cstdio>
 #include <stdexcept>
 
@@ -18,6 +20,9 @@ EstimatorCore::EstimatorCore(EstimatorCoreConfig config)
     throw std::invalid_argument("scheme " + config_.scheme->id +
                                 " has no estimation law: run no estimator for it (rmc launch does not start one)");
   n_ = config_.model->dof();
+  scheme_ = config_.scheme;
+  gains_ = config_.gains;
+  model_ = config_.model;
   law_ = config_.scheme->make_estimation_law(*config_.model, config_.gains);
   law_->initialize(config_.initial_estimate, estimate_);
   q_ = Eigen::VectorXd::Zero(n_);
@@ -54,10 +59,12 @@ InputResult EstimatorCore::onJointState(const tr::JointState& m, std::uint64_t w
                              m.session, session_);
   if (m.session != session_) {
     session_ = m.session;
-    law_->initialize(config_.initial_estimate, estimate_);   // a new bridge session: start again
+    if (law_) law_->initialize(config_.initial_estimate, estimate_);   // a new bridge session: start again
     last_step_ = -1;
-    formatText(detail_, "running %s estimation law, following bridge session %08x", config_.scheme->id.c_str(),
-               session_);
+    if (law_)
+      formatText(detail_, "running %s estimation law, following bridge session %08x", scheme_->id.c_str(), session_);
+    else
+      formatText(detail_, "idle: scheme %s has no estimation law (bridge session %08x)", scheme_->id.c_str(), session_);
     frozen_ = false;
     setState(tr::service_state::kRunning);
   } else if (m.step <= last_step_) {
@@ -91,6 +98,13 @@ bool EstimatorCore::step(std::int64_t /*now_ns*/, tr::Estimate& out) {
     pending_ = true;
   }
   if (!pending_) return false;
+  if (pending_change_ && (pending_change_->at_step < 0 || state_in_.step >= pending_change_->at_step))
+    installChange(state_in_.step);
+  if (!law_) {   // idle: the scheme has no estimation law; the steps still count (lockstep's end)
+    pending_ = false;
+    last_step_ = state_in_.step;
+    return false;
+  }
   const tr::Setpoint* sp = setpoints_->find(state_in_.step);
   if (sp && sp->session != session_) sp = nullptr;
   if (!sp) {
@@ -120,7 +134,7 @@ bool EstimatorCore::step(std::int64_t /*now_ns*/, tr::Estimate& out) {
                                    qd_d_, qdd_d_, tau_};
   law_->update(input, estimate_);
   out.robot.assign(config_.robot);
-  out.scheme.assign(config_.scheme->id);
+  out.scheme.assign(scheme_->id);
   out.session = session_;
   out.step = state_in_.step;
   out.phi_hat.assign(estimate_.phi_hat);
@@ -136,8 +150,74 @@ bool EstimatorCore::step(std::int64_t /*now_ns*/, tr::Estimate& out) {
   return true;
 }
 
+std::unique_ptr<EstimationChange> EstimatorCore::prepareChange(const ctl::SchemeDefinition& scheme,
+                                                              ctl::ParameterValues gains,
+                                                              std::shared_ptr<const rmc::dynamics::Model> model,
+                                                              std::int64_t at_step, std::uint64_t tag,
+                                                              std::string& error) const {
+  auto change = std::make_unique<EstimationChange>();
+  change->scheme = &scheme;
+  change->gains = std::move(gains);
+  change->model = model ? std::move(model) : owned_model_;
+  const rmc::dynamics::Model& m = change->model ? *change->model : *model_;
+  change->at_step = at_step;
+  change->tag = tag;
+  if (!scheme.make_estimation_law) return change;   // idle
+  try {
+    change->law = scheme.make_estimation_law(m, change->gains);
+    change->law->initialize(config_.initial_estimate, change->start_estimate);
+  } catch (const std::exception& e) {
+    error = std::string("the ") + scheme.id + " estimation law refused its parameters: " + e.what();
+    return nullptr;
+  }
+  return change;
+}
+
+bool EstimatorCore::scheduleChange(std::unique_ptr<EstimationChange> change) {
+  if (pending_change_ || !change) return false;
+  pending_change_ = std::move(change);
+  if (session_ == 0) installChange(-1);
+  return true;
+}
+
+void EstimatorCore::installChange(std::int64_t k) {
+  EstimationChange& c = *pending_change_;
+  if (c.law) {
+    if (law_) carryOverEstimate(estimate_, c.start_estimate);
+    std::swap(estimate_, c.start_estimate);
+  }
+  law_.swap(c.law);
+  std::swap(gains_, c.gains);
+  scheme_ = c.scheme;
+  if (c.model) {
+    owned_model_.swap(c.model);
+    model_ = owned_model_.get();
+  }
+  if (law_)
+    formatText(detail_, "running %s estimation law (changed at step %lld), bridge session %08x", scheme_->id.c_str(),
+               static_cast<long long>(k), session_);
+  else
+    formatText(detail_, "idle: scheme %s has no estimation law (since step %lld)", scheme_->id.c_str(),
+               static_cast<long long>(k));
+  frozen_ = false;
+  setState(tr::service_state::kRunning);
+  retired_change_ = std::move(pending_change_);
+  applied_tag_ = retired_change_->tag;
+  applied_step_ = k;
+  applied_ = true;
+}
+
+bool EstimatorCore::takeApplied(std::uint64_t& tag, std::int64_t& step) {
+  if (!applied_) return false;
+  applied_ = false;
+  tag = applied_tag_;
+  step = applied_step_;
+  retired_change_.reset();
+  return true;
+}
+
 void EstimatorCore::tick(std::int64_t now_ns) {
-  if (config_.lockstep || session_ == 0) return;
+  if (config_.lockstep || session_ == 0 || !law_) return;
   if (now_ns - bridge_.lastSampleNs() > config_.input_timeout_ns) freeze("joint_state missing past its deadline");
   else if (now_ns - last_setpoint_ns_ > config_.input_timeout_ns) freeze("setpoint missing past its deadline");
 }

@@ -33,6 +33,9 @@ struct ParameterSpec {
   double minimum = -std::numeric_limits<double>::infinity();
   double maximum = std::numeric_limits<double>::infinity();
   bool minimum_exclusive = false;       // value must be > minimum (else >= minimum)
+  // May change while the robot runs (`rmc param set`, applied at a step boundary with a bumpless blend of the
+  // torque). Every scheme parameter is live unless its declaration says otherwise.
+  bool live = true;
 };
 
 // A scheme's parameters: declaration order is the order of --help and of the docs table.

@@ -92,6 +92,7 @@ class BoundedString {
 using Name = BoundedString<64>;
 using SchemeName = BoundedString<32>;
 using Text = BoundedString<256>;
+using ValueText = BoundedString<1024>;
 using DofVector = BoundedVector<kMaxDof>;
 using ParameterVector = BoundedVector<kMaxParameters>;
 using BoundVector = BoundedVector<kMaxBounds>;
@@ -136,6 +137,13 @@ namespace reason {
 // controlled stop.
 inline constexpr std::uint16_t kStopTimeout = 21, kStopSpeedIncrease = 22;
 }  // namespace reason
+
+namespace parameter {
+inline constexpr std::uint8_t kList = 1, kGet = 2, kSet = 3, kSwitch = 4, kPayloadSet = 5, kPayloadClear = 6;
+inline constexpr std::uint8_t kOk = 0, kRefused = 1, kUnknownKey = 2;
+const char* kindName(std::uint8_t kind);
+const char* resultName(std::uint8_t result);
+}  // namespace parameter
 
 // ---- field lists (X(type, name)), in IDL order -------------------------------------------------------------
 #define RMC_JOINT_STATE_FIELDS(X)                                                                        \
@@ -186,6 +194,15 @@ inline constexpr std::uint16_t kStopTimeout = 21, kStopSpeedIncrease = 22;
   X(std::int64_t, compute_ns) X(std::int64_t, input_latency_ns) X(std::int64_t, estimate_age_steps)      \
   X(std::uint32_t, deadline_misses) X(std::uint32_t, watchdog_trips) X(std::uint32_t, samples_dropped)
 
+#define RMC_PARAMETER_REQUEST_FIELDS(X)                                                                  \
+  X(Name, robot) X(Name, issuer) X(std::uint32_t, request_id) X(std::int64_t, stamp_ns)                  \
+  X(std::uint8_t, kind) X(Name, service) X(Name, key) X(ValueText, value) X(std::int64_t, at_step)
+
+#define RMC_PARAMETER_REPLY_FIELDS(X)                                                                    \
+  X(Name, robot) X(Name, service) X(Name, issuer) X(std::uint32_t, request_id) X(std::int64_t, stamp_ns)  \
+  X(std::uint8_t, kind) X(std::uint8_t, result) X(std::int64_t, step) X(Name, key) X(ValueText, value)    \
+  X(Text, detail)
+
 #define RMC_DECLARE_FIELD(type, name) type name{};
 #define RMC_VISIT_FIELD(type, name) f(#name, m.name);
 
@@ -209,6 +226,8 @@ RMC_DECLARE_MESSAGE(ServiceStatus, RMC_SERVICE_STATUS_FIELDS)
 RMC_DECLARE_MESSAGE(SafetyEvent, RMC_SAFETY_EVENT_FIELDS)
 RMC_DECLARE_MESSAGE(SafetyRequest, RMC_SAFETY_REQUEST_FIELDS)
 RMC_DECLARE_MESSAGE(Diagnostics, RMC_DIAGNOSTICS_FIELDS)
+RMC_DECLARE_MESSAGE(ParameterRequest, RMC_PARAMETER_REQUEST_FIELDS)
+RMC_DECLARE_MESSAGE(ParameterReply, RMC_PARAMETER_REPLY_FIELDS)
 
 #undef RMC_DECLARE_MESSAGE
 #undef RMC_VISIT_FIELD

@@ -27,13 +27,16 @@ enum class TopicId : std::uint8_t {
   kStatus,
   kSafetyEvent,
   kSafetyRequest,
-  kDiagnostics
+  kDiagnostics,
+  kParameterRequest,
+  kParameterReply
 };
-inline constexpr std::size_t kTopicCount = 9;
+inline constexpr std::size_t kTopicCount = 11;
 inline constexpr TopicId kAllTopics[kTopicCount] = {
     TopicId::kJointState, TopicId::kSetpoint,      TopicId::kEstimate,
     TopicId::kTorqueCommand, TopicId::kGoal,       TopicId::kStatus,
-    TopicId::kSafetyEvent, TopicId::kSafetyRequest, TopicId::kDiagnostics};
+    TopicId::kSafetyEvent, TopicId::kSafetyRequest, TopicId::kDiagnostics,
+    TopicId::kParameterRequest, TopicId::kParameterReply};
 
 // "joint_state", "setpoint", ... (the config keys and the last part of the DDS topic name).
 const char* topicKey(TopicId topic);
@@ -57,6 +60,8 @@ template <> struct TopicType<TopicId::kStatus> { using type = ServiceStatus; };
 template <> struct TopicType<TopicId::kSafetyEvent> { using type = SafetyEvent; };
 template <> struct TopicType<TopicId::kSafetyRequest> { using type = SafetyRequest; };
 template <> struct TopicType<TopicId::kDiagnostics> { using type = Diagnostics; };
+template <> struct TopicType<TopicId::kParameterRequest> { using type = ParameterRequest; };
+template <> struct TopicType<TopicId::kParameterReply> { using type = ParameterReply; };
 template <TopicId id>
 using MessageOf = typename TopicType<id>::type;
 

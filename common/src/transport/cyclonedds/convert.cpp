@@ -9,6 +9,7 @@ static_assert(rmc_msg_MAX_BOUNDS == kMaxBounds);
 static_assert(rmc_msg_NAME_LENGTH == Name::kCapacity);
 static_assert(rmc_msg_SCHEME_LENGTH == SchemeName::kCapacity);
 static_assert(rmc_msg_TEXT_LENGTH == Text::kCapacity);
+static_assert(rmc_msg_VALUE_LENGTH == ValueText::kCapacity);
 
 // Sequence storage per sample: the sums of the bounds of each type's sequences.
 static_assert(CycloneType<JointState>::kSequenceDoubles == 5 * kMaxDof);
@@ -27,6 +28,8 @@ const dds_topic_descriptor_t* descriptorOf(TopicId topic) {
     case TopicId::kSafetyEvent: return CycloneType<SafetyEvent>::descriptor();
     case TopicId::kSafetyRequest: return CycloneType<SafetyRequest>::descriptor();
     case TopicId::kDiagnostics: return CycloneType<Diagnostics>::descriptor();
+    case TopicId::kParameterRequest: return CycloneType<ParameterRequest>::descriptor();
+    case TopicId::kParameterReply: return CycloneType<ParameterReply>::descriptor();
   }
   return nullptr;
 }

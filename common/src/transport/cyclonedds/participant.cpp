@@ -535,6 +535,8 @@ auto withMessageType(TopicId topic, Function&& function) {
     case TopicId::kSafetyEvent: return function(std::type_identity<SafetyEvent>{});
     case TopicId::kSafetyRequest: return function(std::type_identity<SafetyRequest>{});
     case TopicId::kDiagnostics: return function(std::type_identity<Diagnostics>{});
+    case TopicId::kParameterRequest: return function(std::type_identity<ParameterRequest>{});
+    case TopicId::kParameterReply: return function(std::type_identity<ParameterReply>{});
   }
   throw std::invalid_argument("Cyclone DDS: unknown topic id " + std::to_string(static_cast<int>(topic)));
 }

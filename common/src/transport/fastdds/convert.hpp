@@ -48,6 +48,14 @@ template <> struct FastTypes<TopicId::kDiagnostics> {
   using Sample = rmc::msg::Diagnostics;
   using PubSub = rmc::msg::DiagnosticsPubSubType;
 };
+template <> struct FastTypes<TopicId::kParameterRequest> {
+  using Sample = rmc::msg::ParameterRequest;
+  using PubSub = rmc::msg::ParameterRequestPubSubType;
+};
+template <> struct FastTypes<TopicId::kParameterReply> {
+  using Sample = rmc::msg::ParameterReply;
+  using PubSub = rmc::msg::ParameterReplyPubSubType;
+};
 template <TopicId kTopic>
 using FastSampleOf = typename FastTypes<kTopic>::Sample;
 
@@ -63,12 +71,14 @@ decltype(auto) dispatchTopic(TopicId topic, Visitor&& visitor) {
     case TopicId::kStatus: return visitor.template operator()<TopicId::kStatus>();
     case TopicId::kSafetyEvent: return visitor.template operator()<TopicId::kSafetyEvent>();
     case TopicId::kSafetyRequest: return visitor.template operator()<TopicId::kSafetyRequest>();
-    case TopicId::kDiagnostics: break;
+    case TopicId::kDiagnostics: return visitor.template operator()<TopicId::kDiagnostics>();
+    case TopicId::kParameterRequest: return visitor.template operator()<TopicId::kParameterRequest>();
+    case TopicId::kParameterReply: break;
   }
-  return visitor.template operator()<TopicId::kDiagnostics>();
+  return visitor.template operator()<TopicId::kParameterReply>();
 }
 
-// Per message type (all nine):
+// Per message type (all eleven):
 //   toFast:        neutral -> generated; never allocates once the sample's vectors are reserved (cannot fail:
 //                  neutral bounded types never exceed the IDL bounds).
 //   fitsBounds:    false if a sequence of the generated sample is longer than its IDL bound (Fast DDS readers
@@ -91,6 +101,8 @@ RMC_FASTDDS_DECLARE_CONVERSIONS(ServiceStatus, rmc::msg::ServiceStatus)
 RMC_FASTDDS_DECLARE_CONVERSIONS(SafetyEvent, rmc::msg::SafetyEvent)
 RMC_FASTDDS_DECLARE_CONVERSIONS(SafetyRequest, rmc::msg::SafetyRequest)
 RMC_FASTDDS_DECLARE_CONVERSIONS(Diagnostics, rmc::msg::Diagnostics)
+RMC_FASTDDS_DECLARE_CONVERSIONS(ParameterRequest, rmc::msg::ParameterRequest)
+RMC_FASTDDS_DECLARE_CONVERSIONS(ParameterReply, rmc::msg::ParameterReply)
 
 #undef RMC_FASTDDS_DECLARE_CONVERSIONS
 

@@ -42,6 +42,25 @@ struct ControllerCoreConfig {
   std::int64_t estimate_deadline_periods = 10;                  // N
   std::int64_t stale_setpoint_steps = 2;
   std::int64_t bridge_timeout_ns = 50'000'000;                  // joint_state's liveliness lease
+  double blend_s = 0.2;                                         // torque blend after a law change [s]
+};
+
+// A change of the control law (`rmc param set`, `rmc switch`, `rmc payload`), prepared off the loop by
+// ControllerCore::prepareChange (allocation allowed there) and installed by step() at a step boundary: the new
+// law starts from the measured state (its own states reset), the estimate carries over what the two schemes
+// share (carryOverEstimate), and the torque blends from the last applied one to the new law's over
+// `blend_s` (linearly: the offset at the switch decays to zero), so it does not step.
+struct LawChange {
+  const rmc::control::SchemeDefinition* scheme = nullptr;
+  rmc::control::ParameterValues gains;
+  std::shared_ptr<const rmc::dynamics::Model> model;   // the controller's model from the change on
+  std::int64_t at_step = -1;                           // install at the first step >= at_step (-1: the next one)
+  std::uint64_t tag = 0;                               // the caller's id, given back by takeApplied
+  std::string what;                                    // for the status: "switched to pd_gravity", ...
+  // Built by prepareChange:
+  std::unique_ptr<rmc::control::ControlLaw> law;
+  bool has_estimator = false;
+  rmc::control::Estimate initial_estimate, nominal_estimate, start_estimate;
 };
 
 // Truth for the Lyapunov function (simulation only: the recorder of `rmc launch` and `rmc sim` give it; the
@@ -82,8 +101,28 @@ class ControllerCore {
   bool hasEstimator() const { return has_estimator_; }
   std::int64_t secondWriterSamples() const { return bridge_.secondWriterSamples(); }
 
+  // Live changes. prepareChange builds the law of `scheme` with `gains` on `model` (nullptr: the current model)
+  // and its initial estimates; nullptr with `error` set when the factories refuse. Not real-time.
+  std::unique_ptr<LawChange> prepareChange(const rmc::control::SchemeDefinition& scheme,
+                                           rmc::control::ParameterValues gains,
+                                           std::shared_ptr<const rmc::dynamics::Model> model, std::int64_t at_step,
+                                           std::uint64_t tag, std::string what, std::string& error) const;
+  // Schedules a prepared change (replacing none: false while another is pending). Before the first joint_state
+  // of a session it is installed at once (step -1).
+  bool scheduleChange(std::unique_ptr<LawChange> change);
+  bool changePending() const { return static_cast<bool>(pending_change_); }
+  std::int64_t pendingChangeStep() const { return pending_change_ ? pending_change_->at_step : -1; }
+  // The change installed since the last call: its tag and the step it took effect. Frees the replaced law.
+  bool takeApplied(std::uint64_t& tag, std::int64_t& step);
+  const rmc::control::SchemeDefinition& scheme() const { return *scheme_; }
+  const rmc::control::ParameterValues& gains() const { return gains_; }
+  const rmc::dynamics::Model& model() const { return *model_; }
+  // Steps left of the torque blend after the last change (0: none).
+  std::int64_t blendStepsLeft() const { return blend_left_; }
+
  private:
   void startSession(std::uint32_t session);
+  void installChange(std::int64_t k);
   bool lockstepInputsReady() const;
   void selectSetpoint(std::int64_t k, std::int64_t& setpoint_step);
   void selectEstimate(std::int64_t k, std::int64_t& estimate_step, bool& degraded);
@@ -96,7 +135,21 @@ class ControllerCore {
   ControllerCoreConfig config_;
   LyapunovTruth truth_;
   int n_;
+  const rmc::control::SchemeDefinition* scheme_ = nullptr;
+  const rmc::control::SchemeDefinition* previous_scheme_ = nullptr;   // before the last change (its estimates
+                                                                      // are taken while sizes match)
+  rmc::control::ParameterValues gains_;
+  std::shared_ptr<const rmc::dynamics::Model> owned_model_;            // set once a change brought a model
+  const rmc::dynamics::Model* model_ = nullptr;
   std::unique_ptr<rmc::control::ControlLaw> law_;
+  std::unique_ptr<LawChange> pending_change_, retired_change_;
+  std::uint64_t applied_tag_ = 0;
+  std::int64_t applied_step_ = -1;
+  bool applied_ = false;
+  std::string last_change_;
+  Eigen::VectorXd blend_offset_;
+  std::int64_t blend_left_ = 0, blend_total_ = 0;
+  std::int64_t estimator_from_step_ = 0;   // lockstep: estimates are required from this step on
   bool has_estimator_ = false;
   rmc::control::Estimate initial_estimate_, nominal_estimate_, estimate_;
   Eigen::VectorXd q_, qd_, q_d_, qd_d_, qdd_d_, q_rest_;

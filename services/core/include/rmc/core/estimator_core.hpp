@@ -31,6 +31,19 @@ struct EstimatorCoreConfig {
   std::int64_t bridge_timeout_ns = 50'000'000; // a second bridge writer is adopted after this silence
 };
 
+// A change of the estimation law (`rmc param set`, `rmc switch`, `rmc payload`), prepared off the loop and
+// installed by step() at the first step >= at_step: the estimate carries over what the two schemes share
+// (carryOverEstimate). A scheme without an estimation law leaves the estimator idle (nothing published).
+struct EstimationChange {
+  const rmc::control::SchemeDefinition* scheme = nullptr;
+  rmc::control::ParameterValues gains;
+  std::shared_ptr<const rmc::dynamics::Model> model;
+  std::int64_t at_step = -1;
+  std::uint64_t tag = 0;
+  std::unique_ptr<rmc::control::EstimationLaw> law;   // null: idle
+  rmc::control::Estimate start_estimate;
+};
+
 class EstimatorCore {
  public:
   explicit EstimatorCore(EstimatorCoreConfig config);   // throws std::invalid_argument without an estimation law
@@ -51,13 +64,35 @@ class EstimatorCore {
   bool frozen() const { return frozen_; }
   const rmc::control::Estimate& estimate() const { return estimate_; }
 
+  // Live changes (see EstimationChange). prepareChange: nullptr with `error` when the factory refuses.
+  std::unique_ptr<EstimationChange> prepareChange(const rmc::control::SchemeDefinition& scheme,
+                                                  rmc::control::ParameterValues gains,
+                                                  std::shared_ptr<const rmc::dynamics::Model> model,
+                                                  std::int64_t at_step, std::uint64_t tag, std::string& error) const;
+  bool scheduleChange(std::unique_ptr<EstimationChange> change);   // false while another is pending
+  bool changePending() const { return static_cast<bool>(pending_change_); }
+  bool takeApplied(std::uint64_t& tag, std::int64_t& step);
+  const rmc::control::SchemeDefinition& scheme() const { return *scheme_; }
+  const rmc::control::ParameterValues& gains() const { return gains_; }
+  const rmc::dynamics::Model& model() const { return *model_; }
+  bool idle() const { return !law_; }
+
  private:
   void freeze(const char* reason);
+  void installChange(std::int64_t k);
   void setState(std::uint8_t state);
 
   EstimatorCoreConfig config_;
   int n_;
+  const rmc::control::SchemeDefinition* scheme_ = nullptr;
+  rmc::control::ParameterValues gains_;
+  std::shared_ptr<const rmc::dynamics::Model> owned_model_;
+  const rmc::dynamics::Model* model_ = nullptr;
   std::unique_ptr<rmc::control::EstimationLaw> law_;
+  std::unique_ptr<EstimationChange> pending_change_, retired_change_;
+  std::uint64_t applied_tag_ = 0;
+  std::int64_t applied_step_ = -1;
+  bool applied_ = false;
   rmc::control::Estimate estimate_;
   Eigen::VectorXd q_, qd_, q_d_, qd_d_, qdd_d_, tau_;
   tr::JointState state_in_{};
