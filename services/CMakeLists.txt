@@ -9,7 +9,8 @@ file(GLOB RMC_BRIDGE_CORE_SOURCES CONFIGURE_DEPENDS bridge/src/*.cpp)
 add_library(rmc_bridge_core ${RMC_BRIDGE_CORE_SOURCES})
 target_include_directories(rmc_bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bridge/include)
 target_link_libraries(rmc_bridge_core PUBLIC rmc::dynamics rmc_service_core PRIVATE rmc_warnings ${CMAKE_DL_LIBS})
-target_compile_definitions(rmc_bridge_core PRIVATE RMC_DRIVER_DIR="${CMAKE_LIBRARY_OUTPUT_DIRECTORY}")
+# Plugins are found in <directory of the executable>/../lib: build/lib beside build/bin, <prefix>/lib when installed
+# (no build path is compiled in: README "Install").
 
 # The safety supervisor is rmc::safety (common/): rmc sim runs the same class.
 target_link_libraries(rmc_bridge_core PUBLIC rmc::safety)

@@ -667,8 +667,8 @@ int main(int argc, char** argv) {
       argc, argv, rmc::transport::role::kBridge,
       "rmc-bridge: hardware bridge (driver plugin + safety supervisor) that clocks the control loop",
       [&](CLI::App& app) {
-        app.add_option("--driver", bridge.driver, "Driver plugin: a name (librmc_driver_NAME.so in build/lib) or a "
-                                                  "path to a .so (default: config bridge.driver, sim)");
+        app.add_option("--driver", bridge.driver, "Driver plugin: a name (librmc_driver_NAME.so in ../lib beside "
+                                                  "this bin/) or a path to a .so (default: config bridge.driver, sim)");
         app.add_option("--latency-out", bridge.latency_out, "Real time: write per-step state->command latency (CSV)");
         app.add_option("--controllers", bridge.controllers,
                        "Controller ids whose commands are applied (default: config bridge.controllers, "

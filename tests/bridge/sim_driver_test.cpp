@@ -65,7 +65,7 @@ TEST(DriverLoader, LoadsTheSimDriverByName) {
 }
 
 TEST(DriverLoader, FindsTheDriverWithoutSearchDirectories) {
-  // The test binary is build/bin/rmc_test_bridge: ../lib is where the plugin is built (and RMC_DRIVER_DIR too).
+  // The test binary is build/bin/rmc_test_bridge: ../lib is where the plugin is built.
   LoadedDriver driver = loadDriver("sim");
   EXPECT_STREQ(driver->name(), "sim");
 }

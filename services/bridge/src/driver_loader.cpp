@@ -8,10 +8,6 @@
 #include <system_error>
 #include <utility>
 
-#ifndef RMC_DRIVER_DIR
-#define RMC_DRIVER_DIR ""
-#endif
-
 namespace rmc::bridge {
 
 namespace {
@@ -126,7 +122,6 @@ std::vector<std::string> driverSearchPaths(const std::string& name,
   if (std::string next_to_executable = executableLibraryDirectory(); !next_to_executable.empty()) {
     directories.push_back(std::move(next_to_executable));
   }
-  if (std::string built = RMC_DRIVER_DIR; !built.empty()) directories.push_back(std::move(built));
   std::vector<std::string> candidates;
   for (const std::string& directory : directories) {
     std::string candidate = (fs::path(directory.empty() ? "." : directory) / file_name).lexically_normal().string();

@@ -36,9 +36,9 @@ class LoadedDriver {
 };
 
 // `name_or_path`: a value containing '/' or ending in ".so" is a file; otherwise librmc_driver_<name>.so is looked
-// for in `search_directories` (in order), then in <directory of the running executable>/../lib, then in the build's
-// library directory (RMC_DRIVER_DIR). Throws std::runtime_error naming the file(s) tried, with dlerror()'s text,
-// the missing symbol or the API version mismatch.
+// for in `search_directories` (in order), then in <directory of the running executable>/../lib (build/lib for
+// build/bin/rmc-bridge, <prefix>/lib when installed; no build path is compiled in). Throws std::runtime_error
+// naming the file(s) tried, with dlerror()'s text, the missing symbol or the API version mismatch.
 LoadedDriver loadDriver(const std::string& name_or_path, const std::vector<std::string>& search_directories = {});
 
 // The candidate files loadDriver() tries for a driver name, in order (for messages and --help).
