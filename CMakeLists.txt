@@ -55,6 +55,7 @@ add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(cli)
+include(cmake/install.cmake)   # cmake --install: the installable tree (README "Install")
 
 if(RMC_BUILD_TESTS OR RMC_BUILD_BENCHMARKS)
   add_subdirectory(tests/support)

@@ -9,11 +9,12 @@ add_executable(rmc
   goal_command.cpp
   safety_command.cpp
   operator_transport.cpp
+  resources.cpp
 )
 target_link_libraries(rmc PRIVATE rmc::dynamics rmc::control rmc::sim rmc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   rmc_service_common rmc::transport_all yaml-cpp)
-target_compile_definitions(rmc PRIVATE RMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The services are started from the directory of `rmc` (build/bin/rmc-<service>).
+# No path of this machine is compiled in (README "Install"): the services are started from the directory of `rmc`
+# (build/bin/rmc-<service>, <prefix>/bin/rmc-<service>), its files are in ../share/rmc/ (cli/resources.hpp).
 add_dependencies(rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
 
 # ---- ros2 / mcap / view (issue 15) begin

@@ -41,6 +41,7 @@
 #include "common/service.hpp"
 #include "manifest.hpp"
 #include "recorder/recorder.hpp"
+#include "resources.hpp"
 #include "rmc/rt/realtime.hpp"
 #include "rmc/sim/run_record_csv.hpp"
 
@@ -117,12 +118,6 @@ template <class Options>
 bool usesDiscoveryServer(const Options& options) {
   if constexpr (requires { options.fastdds_discovery_server.empty(); }) return !options.fastdds_discovery_server.empty();
   else return false;
-}
-
-std::filesystem::path executableDirectory() {
-  std::error_code error;
-  auto self = std::filesystem::read_symlink("/proc/self/exe", error);
-  return error ? std::filesystem::current_path() : self.parent_path();
 }
 
 // One process this launch starts, with its restart policy.
@@ -774,10 +769,20 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
   }
   std::fflush(stdout);
   if (!o.plot.empty() && !o.out.empty() && code == 0) {
-    const std::string script = std::string(RMC_SOURCE_DIR) + "/scripts/plot_run.py";
-    const std::string command = "python3 '" + script + "' '" + o.out + "' '" + o.plot + "'";
-    if (std::system(command.c_str()) != 0) logger->warn("plot failed: {}", command);
-    else logger->info("plot: {}", o.plot);
+    // <prefix>/share/rmc/scripts/plot_run.py beside <prefix>/bin/rmc (a build tree links it to scripts/).
+    const std::filesystem::path script = dataFile("scripts/plot_run.py");
+    std::error_code missing;
+    if (!std::filesystem::is_regular_file(script, missing)) {
+      logger->warn("plot failed: {} does not exist (expected the plotting script of this rmc in share/rmc/scripts/ "
+                   "beside its bin/; reinstall with `cmake --install BUILD --prefix PREFIX`, or reconfigure the build "
+                   "tree with cmake)",
+                   script.string());
+    } else {
+      const std::string command = "python3 " + shellQuote(script.string()) + " " + shellQuote(o.out) + " " +
+                                  shellQuote(o.plot);
+      if (std::system(command.c_str()) != 0) logger->warn("plot failed: {}", command);
+      else logger->info("plot: {}", o.plot);
+    }
   }
   if (code == 0 && o.keep_logs) {
     std::fprintf(stderr, "rmc launch: service logs in %s\n", log_dir.c_str());

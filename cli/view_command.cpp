@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "operator_transport.hpp"
+#include "resources.hpp"
 #include "rmc/dynamics/urdf_model_builder.hpp"
 #include "rmc/sim/scenario.hpp"
 #include "rmc/transport/qos.hpp"
@@ -88,7 +89,7 @@ tr::QosProfile watcher(tr::TopicId topic) {
 }
 
 int runView(const ViewOptions& o) {
-  // Joint names and limits: the scenario's robot, or a URDF, or config/robots/<robot>.urdf of this source tree.
+  // Joint names and limits: the scenario's robot, or a URDF, or config/robots/<robot>.urdf of this rmc's share/rmc/.
   view::ViewConfig config;
   config.robot = o.robot;
   config.frame_ns = static_cast<std::int64_t>(1e9 / o.frame_hz);
@@ -101,7 +102,7 @@ int runView(const ViewOptions& o) {
     } else {
       std::string urdf = o.urdf;
       if (urdf.empty()) {
-        urdf = std::string(RMC_SOURCE_DIR) + "/config/robots/" + o.robot + ".urdf";
+        urdf = dataFile("config/robots/" + o.robot + ".urdf").string();
         if (!std::filesystem::exists(urdf)) {
           std::cerr << "rmc view: --urdf or --scenario: required for robot \"" << o.robot << "\" (" << urdf
                     << " does not exist)\n";
