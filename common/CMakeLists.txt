@@ -1,4 +1,6 @@
 # Libraries without transport (see README "Repository layout"): dynamics, control laws, simulation.
+# The exported ones (cmake/install.cmake: dynamics, control, safety, sim, rt, transport) name their source include
+# folder and rmc_warnings as $<BUILD_INTERFACE:...>: an installed package refers to neither.
 add_library(rmc_dynamics
   src/dynamics/model.cpp
   src/dynamics/model_edit.cpp
@@ -16,18 +18,18 @@ add_library(rmc_dynamics
   src/dynamics/momentum.cpp
 )
 add_library(rmc::dynamics ALIAS rmc_dynamics)
-target_include_directories(rmc_dynamics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(rmc_dynamics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(rmc_dynamics
   PUBLIC Eigen3::Eigen
-  PRIVATE rmc_warnings urdfdom::urdfdom_model tinyxml2::tinyxml2)
+  PRIVATE $<BUILD_INTERFACE:rmc_warnings> urdfdom::urdfdom_model tinyxml2::tinyxml2)
 
 # Control laws and estimation laws: one scheme per file in src/control/schemes/.
 file(GLOB RMC_CONTROL_SOURCES CONFIGURE_DEPENDS src/control/*.cpp src/control/schemes/*.cpp)
 add_library(rmc_control ${RMC_CONTROL_SOURCES})
 add_library(rmc::control ALIAS rmc_control)
-target_include_directories(rmc_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(rmc_control PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/control)
-target_link_libraries(rmc_control PUBLIC rmc::dynamics PRIVATE rmc_warnings)
+target_link_libraries(rmc_control PUBLIC rmc::dynamics PRIVATE $<BUILD_INTERFACE:rmc_warnings>)
 
 # Safety (transport-free): the supervisor that the bridge and `rmc sim` both run, the momentum observer, the
 # `safety:` settings and the black box.
@@ -35,23 +37,23 @@ find_package(Threads REQUIRED)
 file(GLOB RMC_SAFETY_SOURCES CONFIGURE_DEPENDS src/safety/*.cpp)
 add_library(rmc_safety ${RMC_SAFETY_SOURCES})
 add_library(rmc::safety ALIAS rmc_safety)
-target_include_directories(rmc_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(rmc_safety PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(rmc_safety PUBLIC rmc::control rmc::dynamics Threads::Threads
-                                 PRIVATE rmc_warnings tinyxml2::tinyxml2)
+                                 PRIVATE $<BUILD_INTERFACE:rmc_warnings> tinyxml2::tinyxml2)
 
 # Single-process simulation: plant, trajectories, scenarios, closed loop, run record.
 file(GLOB RMC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(rmc_sim ${RMC_SIM_SOURCES})
 add_library(rmc::sim ALIAS rmc_sim)
-target_include_directories(rmc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rmc_sim PUBLIC rmc::safety rmc::control rmc::dynamics PRIVATE rmc_warnings yaml-cpp)
+target_include_directories(rmc_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(rmc_sim PUBLIC rmc::safety rmc::control rmc::dynamics PRIVATE $<BUILD_INTERFACE:rmc_warnings> yaml-cpp)
 
 # Real-time process set-up (priority, mlockall, affinity) in one place.
 add_library(rmc_rt src/rt/realtime.cpp)
 add_library(rmc::rt ALIAS rmc_rt)
-target_include_directories(rmc_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(rmc_rt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 find_package(Threads REQUIRED)
-target_link_libraries(rmc_rt PRIVATE rmc_warnings Threads::Threads)
+target_link_libraries(rmc_rt PRIVATE $<BUILD_INTERFACE:rmc_warnings> Threads::Threads)
 # Plant engine "mujoco" (docs/sim.md "Plant engines"): Debian's libmujoco-dev 2.2. Found by path: the package's
 # CMake config names an include folder that does not exist (/usr/include/libqhull_r), which CMake rejects.
 # RMC_MUJOCO_ENABLED (internal) tells tests/ whether the engine is built.
@@ -84,8 +86,8 @@ add_library(rmc_transport
   src/transport/qos_table.cpp
   src/transport/inprocess.cpp)
 add_library(rmc::transport ALIAS rmc_transport)
-target_include_directories(rmc_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rmc_transport PUBLIC Eigen3::Eigen PRIVATE rmc_warnings yaml-cpp)
+target_include_directories(rmc_transport PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(rmc_transport PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:rmc_warnings> yaml-cpp)
 
 # Vendor backends: the only code that includes generated types or vendor headers.
 if(RMC_WITH_FASTDDS)
