@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
-# Installs a built rmc: binaries, driver plugins, config, scenarios and robots, deployment manifests, the
-# keystore tooling, and the systemd unit templates (deploy/README.md, "Install").
+# Installs a built rmc for systemd: `cmake --install` of the build tree into the prefix (binaries, driver plugins,
+# config, scenarios and robots, the plotting script, deployment manifests, keystore tooling, unit templates, the
+# find_package(rmc) package; README "Install"), then the site settings and the systemd units made from the
+# installed unit templates (deploy/README.md, "Install").
 #
 #   deploy/install.sh [--build-dir DIR] [--prefix DIR] [--sysconfdir DIR] [--unitdir DIR] [--destdir DIR]
 #                     [--no-user] [--dry-run]
 #
 #   --build-dir   the CMake build directory (default: <repo>/build; needs bin/rmc-bridge ...)
 #   --prefix      where it lives (default /opt/rmc): bin/, lib/ (driver plugins, next to ../bin as the bridge
-#                 looks for them), share/rmc/{config,deploy}
+#                 looks for them), share/rmc/{config,scripts,deploy}, include/, lib/cmake/rmc/
 #   --sysconfdir  site settings (default /etc/rmc): rmc.yaml (kept if present), <deployment>.env files
 #   --unitdir     systemd units (default /etc/systemd/system)
 #   --destdir     staging root prepended to every path (also the DESTDIR environment variable); the installed
 #                 files still refer to the final paths (packaging, tests)
 #   --no-user     do not create the system user `rmc` the units run as (never created with a destdir)
 #   --dry-run     print what would be done, change nothing
+#
+# Environment: CMAKE, the cmake to run (default: cmake from PATH).
 set -euo pipefail
 
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -25,7 +29,7 @@ destdir=${DESTDIR:-}
 dry_run=0
 create_user=1
 
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
 die() { echo "install.sh: error: $*" >&2; exit 2; }
 
 while [ $# -gt 0 ]; do
@@ -45,12 +49,11 @@ for d in "$prefix" "$sysconfdir" "$unitdir"; do
   case "$d" in /*) ;; *) die "'$d': --prefix, --sysconfdir and --unitdir must be absolute paths" ;; esac
 done
 build_dir=$(cd "$build_dir" 2>/dev/null && pwd) || die "--build-dir: '$build_dir' does not exist (build first: cmake --build build)"
-services="rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory"
+services="rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory rmc-ros2"
 for b in $services; do
   [ -x "$build_dir/bin/$b" ] || die "--build-dir: $build_dir/bin/$b is missing (build it: cmake --build $build_dir)"
 done
-drivers=$(ls "$build_dir"/lib/librmc_driver_*.so 2>/dev/null || true)
-[ -n "$drivers" ] || die "--build-dir: no driver plugin in $build_dir/lib (librmc_driver_*.so)"
+ls "$build_dir"/lib/librmc_driver_*.so >/dev/null 2>&1 || die "--build-dir: no driver plugin in $build_dir/lib (librmc_driver_*.so; build it: cmake --build $build_dir)"
 
 run() {
   if [ $dry_run = 1 ]; then printf '+'; printf ' %q' "$@"; printf '\n'; else "$@"; fi
@@ -71,34 +74,26 @@ install_unit() {
 
 root=$destdir
 share="$root$prefix/share/rmc"
-for b in $services; do install_file 0755 "$build_dir/bin/$b" "$root$prefix/bin/$b"; done
-for so in $drivers; do install_file 0755 "$so" "$root$prefix/lib/$(basename "$so")"; done
-# config/ and deploy/manifests/ keep their relative layout: the manifests' ../../config/... paths still work.
-install_file 0644 "$repo/config/rmc.yaml" "$share/config/rmc.yaml"
-for f in "$repo"/config/robots/* "$repo"/config/scenarios/*; do
-  [ -f "$f" ] || continue
-  install_file 0644 "$f" "$share/config/$(basename "$(dirname "$f")")/$(basename "$f")"
-done
-for f in "$repo"/deploy/manifests/*.yaml; do install_file 0644 "$f" "$share/deploy/manifests/$(basename "$f")"; done
-install_file 0644 "$repo/deploy/README.md" "$share/deploy/README.md"
-for f in "$repo"/deploy/systemd/*; do install_file 0644 "$f" "$share/deploy/systemd/$(basename "$f")"; done
-install_file 0755 "$repo/deploy/install.sh" "$share/deploy/install.sh"
-if [ -d "$repo/deploy/security" ]; then
-  while IFS= read -r f; do
-    rel=${f#"$repo/deploy/security/"}
-    if [ -x "$f" ]; then mode=0755; else mode=0644; fi
-    install_file $mode "$f" "$share/deploy/security/$rel"
-  done < <(find "$repo/deploy/security" -type f ! -name '*.pem' ! -name '*.p7s' ! -path '*/keystore*' | sort)
+# The tree: cmake --install (DESTDIR stages it; the installed files refer to the final prefix).
+cmake=${CMAKE:-cmake}
+command -v "$cmake" >/dev/null || die "'$cmake' not found: cmake --install installs the tree (apt-get install cmake, or set CMAKE)"
+[ -f "$build_dir/cmake_install.cmake" ] || die "--build-dir: $build_dir/cmake_install.cmake is missing (configure it: cmake -S $repo -B $build_dir)"
+if [ $dry_run = 1 ]; then
+  echo "+ ${destdir:+DESTDIR=$destdir }$cmake --install $build_dir --prefix $prefix"
+else
+  DESTDIR="$destdir" "$cmake" --install "$build_dir" --prefix "$prefix" >/dev/null \
+    || die "cmake --install $build_dir --prefix $prefix${destdir:+ (DESTDIR=$destdir)} failed (its errors are above)"
 fi
 # Site settings: the default config (never overwritten) and an example deployment environment file.
 if [ -e "$root$sysconfdir/rmc.yaml" ]; then
   echo "install.sh: keeping $root$sysconfdir/rmc.yaml"
 else
-  install_file 0644 "$repo/config/rmc.yaml" "$root$sysconfdir/rmc.yaml"
+  install_file 0644 "$share/config/rmc.yaml" "$root$sysconfdir/rmc.yaml"
 fi
-install_unit "$repo/deploy/systemd/rmc.env.example" "$root$sysconfdir/rmc.env.example"
+# From the installed templates (the repository's names: with --dry-run nothing is installed yet).
+install_unit "$share/deploy/systemd/rmc.env.example" "$root$sysconfdir/rmc.env.example"
 for u in "$repo"/deploy/systemd/*.service "$repo"/deploy/systemd/*.target; do
-  install_unit "$u" "$root$unitdir/$(basename "$u")"
+  install_unit "$share/deploy/systemd/$(basename "$u")" "$root$unitdir/$(basename "$u")"
 done
 
 if [ -z "$destdir" ] && [ $create_user = 1 ]; then

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# ctest: deploy/install.sh into a temporary DESTDIR: every file where deploy/README.md says, the unit templates
-# with the final paths, --dry-run changes nothing, the installed tree runs (lockstep, DDS domain 232, equals
-# rmc sim); then `systemd-analyze verify` on units installed with a
-# temporary prefix (exit 77 = skipped, with the reason, when systemd-analyze cannot verify in this container).
+# ctest: deploy/install.sh (cmake --install, then the site files and units) into a temporary DESTDIR: every file
+# where deploy/README.md says, the units made from the installed templates with the final paths, --dry-run changes
+# nothing, the installed tree runs (lockstep, DDS domain 232, equals rmc sim); then `systemd-analyze verify` on
+# units installed with a temporary prefix (exit 77 = skipped, with the reason, when systemd-analyze cannot verify
+# in this container).
 # Usage: install_test.sh SOURCE_DIR BUILD_DIR
 set -euo pipefail
 src=$1
@@ -14,18 +15,21 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 # --dry-run: prints the steps, writes nothing.
 out=$("$src/deploy/install.sh" --build-dir "$build" --destdir "$tmp/dry" --dry-run)
 [ ! -e "$tmp/dry" ] || fail "--dry-run created $tmp/dry"
-grep -q "install -D -m 0755 $build/bin/rmc-bridge $tmp/dry/opt/rmc/bin/rmc-bridge" <<<"$out" || fail "--dry-run output: $out"
+grep -q "DESTDIR=$tmp/dry cmake --install $build --prefix /opt/rmc" <<<"$out" || fail "--dry-run output: $out"
+grep -q "s|@PREFIX@|/opt/rmc|g .* $tmp/dry/opt/rmc/share/rmc/deploy/systemd/rmc-bridge@.service > $tmp/dry/etc/systemd/system/rmc-bridge@.service" \
+  <<<"$out" || fail "--dry-run: the units are not made from the installed templates: $out"
 grep -q "dry run: nothing was changed" <<<"$out" || fail "--dry-run did not say so"
 
 # DESTDIR install with the default prefix and unit directory.
 DESTDIR="$tmp/root" "$src/deploy/install.sh" --build-dir "$build" >/dev/null
 r=$tmp/root
-for b in rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory; do
+for b in rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory rmc-ros2; do
   [ -x "$r/opt/rmc/bin/$b" ] || fail "missing executable /opt/rmc/bin/$b"
   cmp -s "$build/bin/$b" "$r/opt/rmc/bin/$b" || fail "/opt/rmc/bin/$b differs from the build's"
 done
 [ -f "$r/opt/rmc/lib/librmc_driver_sim.so" ] || fail "missing driver plugin /opt/rmc/lib/librmc_driver_sim.so"
 for f in config/rmc.yaml config/robots/panda.urdf config/scenarios/panda_pick_and_place.yaml deploy/README.md \
+         scripts/plot_run.py ../../lib/cmake/rmc/rmcConfig.cmake ../../include/rmc/dynamics.hpp \
          deploy/manifests/one_host.yaml deploy/manifests/robot_workstation.yaml deploy/manifests/hot_standby.yaml \
          deploy/manifests/discovery_server.yaml deploy/systemd/rmc-bridge@.service; do
   [ -f "$r/opt/rmc/share/rmc/$f" ] || fail "missing /opt/rmc/share/rmc/$f"
