@@ -337,3 +337,5 @@ if(RMC_MUJOCO_ENABLED)
   set_tests_properties(dds.lockstep.computed_torque.panda.mujoco PROPERTIES LABELS "dds;multiprocess" TIMEOUT 300
                        FIXTURES_REQUIRED dds_shm)
 endif()
+# The installable tree: cmake --install into a temporary prefix, run from there, find_package(rmc) (label install).
+add_subdirectory(install)
