@@ -3,9 +3,15 @@
 //   rmc goal --robot panda --quintic 0,0.2,0,-2,0,2,0.8 --duration 2
 //   rmc goal --robot panda --hold 0,-0.785,0,-2.356,0,1.571,0.785
 //   rmc goal --robot panda --sine-center ... --sine-amplitude ... --sine-frequency ...
+// With --wait the command follows the goal like a FollowJointTrajectory action: it prints progress and ends with
+// SUCCEEDED (the setpoint reached the target and the arm is within --tolerance of it) or ABORTED: <reason>
+// (a protective stop, the path tolerance exceeded, preempted by a newer goal, the timeout); exit 0 or 1.
+//   rmc goal --quintic 0,0.2,0,-2,0,2,0.8 --duration 2 --wait --tolerance 0.01
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <iostream>
@@ -30,8 +36,93 @@ struct GoalOptions {
   double duration = 0.0;
   double start_time = 0.0;
   unsigned goal_id = 0;
-  double wait_s = 3.0;
+  double answer_s = 3.0;          // --answer-timeout (and --wait's old meaning)
+  bool follow = false;            // --wait given: follow the goal to its outcome
+  double follow_s = 0.0;          // --wait S: longest follow [s] (0: the goal's duration + 30 s)
+  double tolerance = 0.01;        // --tolerance: goal tolerance [rad]
+  double path_tolerance = 0.25;   // --path-tolerance: largest |q_d - q| while moving [rad] (0: off)
 };
+
+// Follows an accepted goal (issue 14 part 4): SUCCEEDED / ABORTED with the reason.
+int followGoal(const GoalOptions& o, const tr::Goal& goal, tr::Subscriber<tr::TopicId::kSetpoint>& setpoints,
+               tr::Subscriber<tr::TopicId::kJointState>& states) {
+  using Clock = std::chrono::steady_clock;
+  const bool has_target = goal.kind != tr::goal_kind::kSine;
+  const double limit_s = o.follow_s > 0 ? o.follow_s : goal.duration + 30.0;
+  const auto until = Clock::now() + std::chrono::duration<double>(limit_s);
+  auto next_print = Clock::now();
+  tr::Setpoint sp{};
+  tr::JointState js{};
+  bool followed = false, have_state = false, have_setpoint = false;
+  std::uint32_t stops = 0;
+  bool stops_known = false;
+  double initial_distance = -1.0, worst_path = 0.0;
+  int settled = 0;
+  auto distance = [&](const tr::DofVector& v) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < goal.target.size() && i < v.size(); ++i) d = std::max(d, std::fabs(goal.target[i] - v[i]));
+    return d;
+  };
+  auto aborted = [&](const std::string& why) {
+    std::cout << "goal " << goal.goal_id << " ABORTED: " << why << std::endl;
+    return 1;
+  };
+  while (Clock::now() < until) {
+    bool new_state = false;
+    while (setpoints.take(sp)) have_setpoint = true;
+    while (states.take(js)) new_state = have_state = true;
+    if (have_setpoint) {
+      if (sp.goal_id == goal.goal_id) {
+        followed = true;
+        if (initial_distance < 0 && has_target) initial_distance = distance(sp.q_d);
+      } else if (followed) {
+        return aborted("preempted by goal " + std::to_string(sp.goal_id));
+      }
+    }
+    if (have_state && new_state) {
+      if (!stops_known) {
+        stops = js.protective_stops;
+        stops_known = true;
+      }
+      if (js.protective_stops != stops || (followed && js.supervisor_state != tr::supervisor::kActive))
+        return aborted(std::string("protective stop (") + tr::reason::name(js.safety_reason) + ", bridge " +
+                       tr::supervisor::name(js.supervisor_state) + " at step " + std::to_string(js.step) + ")");
+      if (followed && have_setpoint && sp.session == js.session) {
+        double path = 0.0;
+        for (std::size_t i = 0; i < js.q.size() && i < sp.q_d.size(); ++i)
+          path = std::max(path, std::fabs(sp.q_d[i] - js.q[i]));
+        worst_path = std::max(worst_path, path);
+        if (o.path_tolerance > 0 && path > o.path_tolerance) {
+          std::ostringstream why;
+          why << "path tolerance exceeded: |q_d - q| = " << path << " rad > " << o.path_tolerance << " rad at step "
+              << js.step;
+          return aborted(why.str());
+        }
+        if (has_target) {
+          const bool setpoint_there = distance(sp.q_d) < 1e-9;
+          settled = setpoint_there && distance(js.q) <= o.tolerance ? settled + 1 : 0;
+          if (settled >= 10) {
+            std::cout << "goal " << goal.goal_id << " SUCCEEDED: within " << distance(js.q) << " rad of the target at step "
+                      << js.step << " (tolerance " << o.tolerance << " rad; largest path error " << worst_path << " rad)"
+                      << std::endl;
+            return 0;
+          }
+        }
+      }
+    }
+    if (Clock::now() >= next_print && followed && have_state) {
+      next_print = Clock::now() + std::chrono::milliseconds(500);
+      std::cout << "goal " << goal.goal_id << ": t " << js.t << " s";
+      if (has_target && initial_distance > 0)
+        std::cout << ", progress " << std::lround(100.0 * std::clamp(1.0 - distance(sp.q_d) / initial_distance, 0.0, 1.0))
+                  << " %, " << distance(js.q) << " rad from the target";
+      std::cout << std::endl;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return aborted(has_target ? "timeout: not within the tolerance after " + std::to_string(limit_s) + " s"
+                            : "a sine goal does not end: followed for " + std::to_string(limit_s) + " s");
+}
 
 int runGoal(const GoalOptions& o) {
   tr::Goal goal;
@@ -70,7 +161,10 @@ int runGoal(const GoalOptions& o) {
   }
   if (!ok) return 2;
   goal.start_time = o.start_time;
-  goal.goal_id = o.goal_id ? o.goal_id : static_cast<std::uint32_t>(std::time(nullptr) & 0x7fffffff);
+  // Default id: the wall clock in milliseconds (two goals sent within the same second must differ: the
+  // trajectory generator ignores a repeated id).
+  goal.goal_id = o.goal_id ? o.goal_id : static_cast<std::uint32_t>((tr::wallClockNs() / 1000000) & 0x7fffffff);
+  if (goal.goal_id == 0) goal.goal_id = 1;
   goal.issuer.assign("rmc-goal-" + std::to_string(getpid()));
   goal.stamp_ns = tr::wallClockNs();
 
@@ -84,7 +178,10 @@ int runGoal(const GoalOptions& o) {
   }
   tr::Publisher<tr::TopicId::kGoal> publisher(*participant, o.robot, tr::qosFor(tr::TopicId::kGoal, tr::Mode::kRealTime));
   tr::Subscriber<tr::TopicId::kStatus> status(*participant, o.robot, tr::qosFor(tr::TopicId::kStatus, tr::Mode::kRealTime));
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
+  // --wait: the setpoint and joint_state readers exist before the goal is sent (matched by the time it runs).
+  tr::Subscriber<tr::TopicId::kSetpoint> setpoints(*participant, o.robot, tr::qosFor(tr::TopicId::kSetpoint, tr::Mode::kRealTime));
+  tr::Subscriber<tr::TopicId::kJointState> states(*participant, o.robot, tr::qosFor(tr::TopicId::kJointState, tr::Mode::kRealTime));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.answer_s);
   while (publisher.matched() < 1 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (publisher.matched() < 1) {
@@ -102,8 +199,8 @@ int runGoal(const GoalOptions& o) {
       if (s.role != tr::role::kTrajectory) continue;
       const std::string detail = s.detail.str();
       if (detail.rfind(accepted, 0) == 0) {
-        std::cout << "goal " << goal.goal_id << " accepted by " << s.service.str() << "\n";
-        return 0;
+        std::cout << "goal " << goal.goal_id << " accepted by " << s.service.str() << std::endl;
+        return o.follow ? followGoal(o, goal, setpoints, states) : 0;
       }
       if (detail.rfind(refused, 0) == 0) {
         std::cout << detail << "\n";
@@ -113,7 +210,7 @@ int runGoal(const GoalOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   std::cerr << "rmc goal: goal " << goal.goal_id << " sent; no answer from the trajectory generator within "
-            << o.wait_s << " s\n";
+            << o.answer_s << " s\n";
   return 1;
 }
 
@@ -133,8 +230,17 @@ void registerGoalCommands(CLI::App& app) {
   goal->add_option("--sine-frequency", o->frequency, "Sine frequency per joint [Hz]")->delimiter(',');
   goal->add_option("--start-time", o->start_time, "Control time t at which the goal starts [s] (past: now)");
   goal->add_option("--id", o->goal_id, "Goal id (default: from the clock)");
-  goal->add_option("--wait", o->wait_s, "Seconds to wait for the trajectory generator's answer");
-  goal->callback([o] {
+  goal->add_option("--answer-timeout", o->answer_s, "Seconds to wait for the trajectory generator's answer (default 3)");
+  goal->add_option("--wait", o->follow_s,
+                   "Follow the goal to its outcome: progress, then SUCCEEDED (exit 0) or ABORTED: reason (exit 1); "
+                   "an optional value is the longest follow [s] (default: the goal's duration + 30 s)")
+      ->expected(0, 1)
+      ->default_str("");
+  goal->add_option("--tolerance", o->tolerance, "--wait: goal tolerance, largest |target - q| [rad] (default 0.01)");
+  goal->add_option("--path-tolerance", o->path_tolerance,
+                   "--wait: largest |q_d - q| on the way [rad] (default 0.25; 0: off)");
+  goal->callback([o, goal] {
+    o->follow = goal->count("--wait") > 0;
     const int code = runGoal(*o);
     if (code != 0) throw CLI::RuntimeError(code);
   });

@@ -303,6 +303,32 @@ foreach(case collision tracking limit)
   endforeach()
 endforeach()
 
+# Operating a running robot (issue 14): rmc switch / param / payload against the four services in real time
+# (SCHED_FIFO 40 where allowed); domains 76-79.
+set(_live_domain 76)
+foreach(case switch payload)
+  foreach(vendor cyclonedds fastdds)
+    add_test(NAME cli.live.${case}.${vendor}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/live_operation_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR}
+                     ${vendor} ${_live_domain} ${case} ${CMAKE_CURRENT_BINARY_DIR}/live/${case}_${vendor})
+    set_tests_properties(cli.live.${case}.${vendor} PROPERTIES LABELS "cli;dds;multiprocess;realtime;live"
+                         TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" FIXTURES_REQUIRED dds_shm)
+    math(EXPR _live_domain "${_live_domain} + 1")
+  endforeach()
+endforeach()
+
+# Goals with feedback (issue 14 part 4): rmc goal --wait -> SUCCEEDED / ABORTED (preempted, protective stop);
+# domains 86-87.
+set(_goal_domain 86)
+foreach(vendor cyclonedds fastdds)
+  add_test(NAME cli.goal_wait.${vendor}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/goal_wait_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR} ${vendor}
+                   ${_goal_domain} ${CMAKE_CURRENT_BINARY_DIR}/goal_wait/${vendor})
+  set_tests_properties(cli.goal_wait.${vendor} PROPERTIES LABELS "cli;dds;multiprocess;realtime;live" TIMEOUT 180
+                       RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" FIXTURES_REQUIRED dds_shm)
+  math(EXPR _goal_domain "${_goal_domain} + 1")
+endforeach()
+
 # rmc safety stop / enable against a running real-time system, in a network namespace of its own.
 foreach(vendor cyclonedds fastdds)
   add_test(NAME cli.safety.${vendor}

@@ -73,16 +73,20 @@ TEST_F(Fixture, StaleSetpointHoldsItsPositionWithZeroVelocity) {
   tr::Setpoint moving = setpoint(7, 0, q);
   moving.qd_d[0] = 0.5;
   core.onSetpoint(moving, 2, 0);
-  for (std::int64_t k = 0; k < 10; ++k) {
+  for (std::int64_t k = 0; k < 20; ++k) {
     core.onJointState(jointState(7, k, q), 1, k * kMs);
     ASSERT_TRUE(core.step(k * kMs, command, diagnostics));
+    if (k == 5) {
+      // 5 steps late (<= 10): continued along its velocity, q_d = q + 0.5 rad/s * 5 ms.
+      EXPECT_NEAR(command.q_d[0], q[0] + 0.5 * 5 * kPeriod, 1e-12);
+    }
   }
-  // Step 9 uses setpoint 0, 9 steps old (> 2): its position, zero velocity (the feed-forward is gone).
+  // Step 19 uses setpoint 0, 19 steps old (> 10): its position, zero velocity (the feed-forward is gone).
   EXPECT_EQ(command.setpoint_step, 0);
   ControllerCore fresh(configFor(computed_torque));
-  tr::Setpoint still = setpoint(7, 9, q);
+  tr::Setpoint still = setpoint(7, 19, q);
   fresh.onSetpoint(still, 2, 0);
-  fresh.onJointState(jointState(7, 9, q), 1, 0);
+  fresh.onJointState(jointState(7, 19, q), 1, 0);
   tr::TorqueCommand reference{};
   ASSERT_TRUE(fresh.step(0, reference, diagnostics));
   for (std::size_t i = 0; i < 7; ++i) EXPECT_NEAR(command.tau[i], reference.tau[i], 1e-9) << "joint " << i;

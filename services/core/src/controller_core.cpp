@@ -165,9 +165,21 @@ void ControllerCore::selectSetpoint(std::int64_t k, std::int64_t& setpoint_step)
   const tr::Setpoint* sp = ofSession(config_.lockstep ? setpoints_->find(k) : setpoints_->newest());
   if (!sp) return;   // none yet in this session: keep q_d (the measured position after a reset)
   setpoint_step = sp->step;
-  const bool stale = !config_.lockstep && (k - sp->step) > config_.stale_setpoint_steps;
+  const std::int64_t age = config_.lockstep ? 0 : k - sp->step;
+  const bool stale = age > config_.stale_setpoint_steps;
   sp->q_d.copyTo(q_d_);
-  if (stale) {
+  if (age > 0 && age <= config_.extrapolate_setpoint_steps && !rest_valid_) {
+    // Late by a few periods (the trajectory generator was not scheduled in time, or setpoint k is still on its
+    // way): the trajectory is smooth, so continue it along its own velocity and acceleration instead of
+    // dropping the feed-forward (holding it with zero velocity stepped the torque by kv qd: 2.9 N m on panda
+    // after a 3 ms stall).
+    const double tau = static_cast<double>(age) * config_.period_s;
+    sp->qd_d.copyTo(qd_d_);
+    sp->qdd_d.copyTo(qdd_d_);
+    q_d_ += tau * qd_d_ + (0.5 * tau * tau) * qdd_d_;
+    qd_d_ += tau * qdd_d_;
+    holding_ = false;
+  } else if (stale) {
     // After a stop or an outage a stale setpoint is where the trajectory was when its stream stopped, not where
     // the robot came to rest; the bridge may re-arm on this very command, so aim at the rest position.
     if (rest_valid_) q_d_ = q_rest_;
@@ -237,7 +249,7 @@ bool ControllerCore::step(std::int64_t now_ns, tr::TorqueCommand& command, tr::D
   const bool stopped = state_.protective_stops != protective_stops_;
   protective_stops_ = state_.protective_stops;
   if (!config_.lockstep && !rest_valid_ &&
-      (!active || stopped || (last_state_step_ >= 0 && k - last_state_step_ > config_.stale_setpoint_steps))) {
+      (!active || stopped || (last_state_step_ >= 0 && k - last_state_step_ > config_.extrapolate_setpoint_steps))) {
     q_rest_ = q_;
     rest_valid_ = true;
   }

@@ -4,8 +4,8 @@
 //
 // Per joint_state k (of the followed bridge writer and session):
 //   lockstep:  tau_k = law(state k, setpoint k, estimate k-1), computed once both are there (scheme.hpp);
-//   real time: at once, with the newest setpoint (older than `stale_setpoint_steps`: hold its position with zero
-//              velocity; after a protective stop or a joint_state gap: hold the measured rest position) and the
+//   real time: at once, with the newest setpoint (late by up to `extrapolate_setpoint_steps`: continued along its
+//              velocity and acceleration; older: hold its position with zero velocity; after a protective stop or a joint_state gap: hold the measured rest position) and the
 //              newest estimate of step k-1 or older, at most `estimate_deadline_periods` old (else the nominal
 //              model's estimate and status DEGRADED).
 // While the bridge does not apply our torques (HOLD, STOPPING, FAULT) the law's own states restart from the
@@ -41,6 +41,9 @@ struct ControllerCoreConfig {
   double period_s = 1e-3;
   std::int64_t estimate_deadline_periods = 10;                  // N
   std::int64_t stale_setpoint_steps = 2;
+  // Real time: a setpoint late by 1..N steps is extrapolated along its qd_d and qdd_d (a stall of the
+  // trajectory generator is not a stop); a gap of more than N joint_states is an outage (hold at rest).
+  std::int64_t extrapolate_setpoint_steps = 10;
   std::int64_t bridge_timeout_ns = 50'000'000;                  // joint_state's liveliness lease
   double blend_s = 0.2;                                         // torque blend after a law change [s]
 };
