@@ -38,6 +38,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "rmc/control/scheme.hpp"
 #include "common/service.hpp"
 #include "manifest.hpp"
 #include "recorder/recorder.hpp"
@@ -69,6 +70,7 @@ struct LaunchOptions {
   std::string latency_out;
   double timeout_s = 0.0;          // not given: duration + 60 s (real time) or 600 s (lockstep); given: > 0
   int standby = 0;                 // extra controller instances (hot standby): standbyStrength()
+  std::string standby_scheme;      // --standby-scheme: the standbys' scheme (default: the scenario's)
   std::vector<std::string> start_order;   // --start-order: services in this order (tests: any order works)
   double start_delay_s = 0.0;             // --start-delay between two starts
   std::string manifest;                   // --manifest
@@ -244,6 +246,8 @@ std::string givenText(const CLI::App& app, const char* flag) {
 std::vector<std::string> launchFlagProblems(const LaunchOptions& o, const CLI::App& app) {
   std::vector<std::string> problems;
   auto given = [&](const char* flag) { return !givenText(app, flag).empty(); };
+  if (given("--standby-scheme") && !rmc::control::findScheme(o.standby_scheme))
+    problems.push_back("--standby-scheme: unknown scheme \"" + o.standby_scheme + "\" (rmc sim --list-schemes lists them)");
   if (given("--standby") && (o.standby < 0 || o.standby > kMaxStandby))
     problems.push_back("--standby: expected 0.." + std::to_string(kMaxStandby) +
                        " extra controllers (the bridge binds at most 16 controller ids), got " +
@@ -356,6 +360,7 @@ HostPlan manifestPlan(const Manifest& m, const std::string& host, const std::fil
     const std::vector<std::string> common = manifestCommonArgs(m, host, s.dds, s.enclave, s.instance, c);
     p.args.insert(p.args.end(), common.begin(), common.end());
     if (s.service == "controller") p.args.insert(p.args.end(), {"--strength", std::to_string(s.strength)});
+    if (s.service == "controller" && !s.scheme.empty()) p.args.insert(p.args.end(), {"--scheme", s.scheme});
     if (s.service == "bridge" && !latency_path.empty()) p.args.insert(p.args.end(), {"--latency-out", latency_path});
     if (s.service == "bridge") {   // the bridge applies only the manifest's controllers
       std::string names;
@@ -1027,9 +1032,11 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
     };
     if (service == "controller") {
       add("controller", {"--strength", "100"});
-      for (int s = 0; s < o.standby; ++s)
-        add("controller-standby-" + std::to_string(s + 1),
-            {"--strength", std::to_string(standbyStrength(s))});
+      for (int s = 0; s < o.standby; ++s) {
+        std::vector<std::string> extra = {"--strength", std::to_string(standbyStrength(s))};
+        if (!o.standby_scheme.empty()) extra.insert(extra.end(), {"--scheme", o.standby_scheme});
+        add("controller-standby-" + std::to_string(s + 1), extra);
+      }
     } else {
       add(service, {});
     }
@@ -1071,6 +1078,9 @@ void registerLaunchCommands(CLI::App& app) {
   launch->add_option(
       "--standby", options->standby,
       "Extra controller instances as hot standby, 0..15 (strengths 50, 40, 30, 20, 10, then 9 down to 0)");
+  launch->add_option("--standby-scheme", options->standby_scheme,
+                     "The standbys run this scheme with its default gains (e.g. pd_gravity behind an adaptive "
+                     "primary; default: the scenario's)");
   launch
       ->add_option(
           "--start-order", options->start_order,

@@ -1,5 +1,7 @@
 #include "manifest.hpp"
 
+#include "rmc/control/scheme.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -393,7 +395,7 @@ Manifest loadManifest(const std::string& path) {
     s.dds = m.dds;
     s.enclave = "/rmc/" + service;
     std::vector<std::string> keys = {"host", "dds", "restart", "max_restarts", "restart_delay_ms", "enclave", "args"};
-    if (controller) keys.insert(keys.begin(), {"name", "strength"});
+    if (controller) keys.insert(keys.begin(), {"name", "strength", "scheme"});
     if (!r.checkMap(node, where, keys)) return s;
     hostOf(node, where, s.host);
     r.oneOf(node, where, "dds", s.dds, kVendors);
@@ -412,6 +414,11 @@ Manifest loadManifest(const std::string& path) {
       if (r.string(node, where, "name", s.instance) && !validName(s.instance))
         r.error(where + ".name", "expected letters, digits, '-' or '_' (at most 63), got \"" + s.instance + "\"");
       r.integer(node, where, "strength", s.strength, 0, 1000000);
+      if (r.string(node, where, "scheme", s.scheme) && !rmc::control::findScheme(s.scheme)) {
+        std::string ids;
+        for (const auto& scheme : rmc::control::schemes()) ids += (ids.empty() ? "" : ", ") + scheme.id;
+        r.error(where + ".scheme", "unknown scheme \"" + s.scheme + "\" (valid: " + ids + ")");
+      }
     }
     return s;
   };

@@ -32,6 +32,7 @@ struct ManifestService {
   int max_restarts = 3;
   int restart_delay_ms = 1000;
   int strength = -1;               // controllers only (--strength)
+  std::string scheme;              // controllers only (--scheme): another scheme than the scenario's (hot standby)
   std::string enclave;             // security enclave (default /rmc/<service>)
   std::vector<std::string> args;   // extra arguments, appended last
 };

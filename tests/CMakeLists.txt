@@ -214,6 +214,7 @@ add_dependencies(rmc_test_realtime rmc rmc-bridge rmc-controller rmc-estimator r
 # One ctest case per test and vendor (gtest_discover_tests keeps only the first item of a LABELS list). The
 # services run SCHED_FIFO (RMC_RT_PRIORITY, as `rmc launch` makes them by default where allowed); label realtime.
 foreach(case KillControllerStopsWithinBoundAndRestartResumesWithoutJump HotStandbyTakesOverWithoutAStop
+             HotStandbyWithAnotherSchemeTakesOver
              GarbageIsRejectedAndNeverReachesTheDriver GoalsOutsideTheJointLimitsAreRefusedAndValidGoalsAreFollowed
              RepeatedKillOfTheControllerLeavesTheBridgeRunning)
   foreach(vendor cyclonedds fastdds)

@@ -26,9 +26,9 @@ namespace {
 
 class ControllerService {
  public:
-  ControllerService(const ServiceSetup& setup, int strength)
+  ControllerService(const ServiceSetup& setup, int strength, const rmc::control::SchemeDefinition* scheme)
       : kit_(setup),
-        core_(coreConfig(setup, strength)),
+        core_(coreConfig(setup, strength, scheme)),
         command_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kTorqueCommand]),
         diagnostics_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kDiagnostics]) {
     // Diagnostics are for people and tools, not for the loop (the recorder does not need them): decimated to
@@ -81,11 +81,20 @@ class ControllerService {
   }
 
  private:
-  static rmc::core::ControllerCoreConfig coreConfig(const ServiceSetup& setup, int strength) {
+  static rmc::core::ControllerCoreConfig coreConfig(const ServiceSetup& setup, int strength,
+                                                    const rmc::control::SchemeDefinition* scheme) {
     rmc::core::ControllerCoreConfig c;
     c.model = &setup.scenario.controller_model;
     c.scheme = setup.scenario.scheme;
     c.gains = setup.scenario.gains;
+    if (scheme && scheme != setup.scenario.scheme) {
+      // Another scheme than the scenario's (a hot standby behind the primary): its default gains.
+      std::vector<std::string> errors;
+      c.scheme = scheme;
+      c.gains = rmc::control::resolveParameters(scheme->parameters, {}, setup.scenario.controller_model, "controller",
+                                                errors);
+      if (!errors.empty()) throw std::runtime_error("--scheme " + scheme->id + ": " + errors.front());
+    }
     c.initial_estimate = setup.scenario.initial_estimate;
     c.lockstep = setup.mode == tr::Mode::kLockstep;
     c.robot = setup.robot;
@@ -184,6 +193,7 @@ class ControllerService {
 int main(int argc, char** argv) {
   using namespace rmc::services;
   int strength = -1;
+  std::string scheme_id;
   return serviceMain(
       argc, argv, rmc::transport::role::kController, "rmc-controller: the torque controller (control law of the scheme)",
       [&](CLI::App& app) {
@@ -191,11 +201,20 @@ int main(int argc, char** argv) {
                                                "applies the strongest live controller; default: config "
                                                "controller.strength, 100)")
             ->check(CLI::Range(0, 1'000'000));
+        app.add_option("--scheme", scheme_id,
+                       "Run this scheme (its default gains) instead of the scenario's: a hot standby with another "
+                       "law, e.g. pd_gravity behind an adaptive primary (a scheme with an estimation law needs an "
+                       "estimator of that scheme)");
       },
       [&](const ServiceSetup& setup, const CommonOptions&) {
         if (strength < 0)
           strength = setup.section && setup.section["strength"] ? setup.section["strength"].as<int>() : 100;
-        ControllerService service(setup, strength);
+        const rmc::control::SchemeDefinition* scheme = nullptr;
+        if (!scheme_id.empty() && !(scheme = rmc::control::findScheme(scheme_id))) {
+          spdlog::error("--scheme: unknown scheme \"{}\" (rmc sim --list-schemes lists them)", scheme_id);
+          return 1;
+        }
+        ControllerService service(setup, strength, scheme);
         return service.run();
       });
 }

@@ -17,6 +17,9 @@ rm -rf "$work"
 mkdir -p "$work"
 fail() { echo "FAILED: $*" >&2; tail -30 "$work/launch.log" >&2; exit 1; }
 ops=(--loopback --dds "$vendor" --domain "$domain" --wait 20)
+# `rmc param get KEY`, asked again when no answer came (a new participant's discovery beside a SCHED_FIFO loop on
+# a busy machine can take seconds: the value is what is tested, not how fast a fresh CLI finds the services).
+get() { local v=""; for _ in 1 2 3; do v=$("$rmc" param get "$1" "${ops[@]}" 2>/dev/null | tail -1); [ -n "$v" ] && break; done; echo "$v"; }
 
 if [ "$case" = switch ]; then
   scenario=$src/config/scenarios/panda_pick_and_place.yaml
@@ -58,15 +61,15 @@ if [ "$case" = switch ]; then
   sleep 1
   "$rmc" switch pd_gravity "${ops[@]}" >"$work/switch1.out" 2>"$work/switch1.err" || fail "switch pd_gravity: $(cat "$work/switch1.err")"
   cat "$work/switch1.out"
-  scheme=$("$rmc" param get controller.scheme "${ops[@]}" 2>/dev/null | tail -1)
+  scheme=$(get controller.scheme)
   [ "$scheme" = pd_gravity ] || fail "after the switch: running scheme '$scheme', expected pd_gravity"
   sleep 1
   "$rmc" switch computed_torque "${ops[@]}" >"$work/switch2.out" 2>"$work/switch2.err" || fail "switch computed_torque: $(cat "$work/switch2.err")"
   cat "$work/switch2.out"
-  scheme=$("$rmc" param get controller.scheme "${ops[@]}" 2>/dev/null | tail -1)
+  scheme=$(get controller.scheme)
   [ "$scheme" = computed_torque ] || fail "after the second switch: running scheme '$scheme', expected computed_torque"
   "$rmc" param set "controller.kv=[50,50,50,50,5,5,1.5]" "${ops[@]}" >"$work/set.out" 2>"$work/set.err" || fail "param set: $(cat "$work/set.err")"
-  kv=$("$rmc" param get controller.kv "${ops[@]}" 2>/dev/null | tail -1)
+  kv=$(get controller.kv)
   [ "$kv" = "[50,50,50,50,5,5,1.5]" ] || fail "param get controller.kv printed '$kv'"
   echo "ok: controller.kv = $kv"
   "$rmc" param set "controller.kv=[50,50,50,-50,5,5,1.5]" "${ops[@]}" >/dev/null 2>"$work/refused.err"
@@ -74,7 +77,7 @@ if [ "$case" = switch ]; then
   [ $code = 1 ] || fail "an out-of-range kv: exit $code, expected 1"
   grep -q "controller.kv\[3\] (joint panda_joint4): -50 is out of range, expected > 0" "$work/refused.err" \
     || fail "the refusal does not name key, joint and range: $(cat "$work/refused.err")"
-  kv=$("$rmc" param get controller.kv "${ops[@]}" 2>/dev/null | tail -1)
+  kv=$(get controller.kv)
   [ "$kv" = "[50,50,50,50,5,5,1.5]" ] || fail "after a refused set controller.kv is '$kv'"
   echo "ok: refused with: $(head -1 "$work/refused.err")"
   "$rmc" switch no_such_scheme "${ops[@]}" >/dev/null 2>"$work/unknown.err"
@@ -87,7 +90,7 @@ else
   "$rmc" payload set --link panda_hand_tcp --mass 2 --com 0,0,0 --inertia 0.002,0,0,0.002,0,0.002 "${ops[@]}" \
     >"$work/payload.out" 2>"$work/payload.err" || fail "payload set: $(cat "$work/payload.err")"
   cat "$work/payload.out"
-  got=$("$rmc" param get payload "${ops[@]}" 2>/dev/null | tail -1)
+  got=$(get payload)
   case "$got" in panda_hand_tcp:2\;*) ;; *) fail "param get payload printed '$got'" ;; esac
 fi
 grep -o "at step [0-9]*" "$work"/*.out | sed 's/.*at step //' | sort -n | tr '\n' ' ' >"$work/steps"

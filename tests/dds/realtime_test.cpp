@@ -7,6 +7,8 @@
 //     reaches the driver (joint_state.tau_measured is what the driver applied).
 // Times are counted in bridge steps (1 ms), which the shared 2-core CI machine disturbs less than wall time.
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -281,6 +283,57 @@ TEST_P(RealTime, HotStandbyTakesOverWithoutAStop) {
     const auto* b = observer.status("controller-b");
     return observer.activeFor(500) && b && b->state == tr::service_state::kRunning;
   }, 30s));
+  const std::size_t events_before = observer.safety_events.size();
+  const std::size_t before_kill = observer.history.size();
+  primary.kill9();
+  observer.waitFor([] { return false; }, 1500ms);
+  for (std::size_t i = events_before; i < observer.safety_events.size(); ++i)
+    EXPECT_NE(observer.safety_events[i].to_state, tr::supervisor::kStopping)
+        << "stop during failover: " << observer.safety_events[i].detail.c_str();
+  for (std::size_t i = before_kill; i < observer.history.size(); ++i)
+    ASSERT_EQ(observer.history[i].supervisor_state, tr::supervisor::kActive) << "step " << observer.history[i].step;
+  ASSERT_GT(observer.history.size(), before_kill + 500) << "joint_state stopped";
+  observer.expectEveryAppliedTorqueSafe();
+  EXPECT_TRUE(standby.alive());
+  EXPECT_EQ(standby.stop(), 0);
+  estimator.stop();
+  trajectory.stop();
+  EXPECT_EQ(bridge.stop(), 0);
+}
+
+// Hot standby with another scheme (issue 14 part 5): pd_gravity behind the adaptive primary takes over after a
+// kill -9 without a stop.
+TEST_P(RealTime, HotStandbyWithAnotherSchemeTakesOver) {
+  const int d = domain(82);
+  Observer observer(dds(), d);
+  // The arm holds a pose under adaptive_slotine_li, without a payload. (During the pick and place motion with the
+  // unknown 2 kg a PD law takes over with a much larger tracking error than the adaptive one: the arm's
+  // accelerations change, and the bridge's collision observer, which runs on the adaptive estimate, sees up to
+  // 20 N m and rightly stops: a standby with another law belongs where the two laws' torques are close.)
+  const std::string scenario = std::string(RMC_BINARY_DIR) + "/tests/standby_hold.yaml";
+  {
+    std::ofstream out(scenario);
+    out << "robot: " << RMC_SOURCE_DIR << "/config/robots/panda.urdf\nduration_s: 150\nrate_hz: 1000\n"
+        << "plant:\n  initial_q: [0, -0.785398, 0, -2.35619, 0, 1.5708, 0.785398]\n"
+        << "trajectory:\n  hold:\n    target: [0, -0.785398, 0, -2.35619, 0, 1.5708, 0.785398]\n"
+        << "controller:\n  scheme: adaptive_slotine_li\nestimator:\n  initial: nominal\n";
+  }
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = serviceArgs(dds(), d, extra);
+    args[0] = scenario;
+    return args;
+  };
+  Process bridge("bridge", with({"--controllers", "controller-a,controller-b"}));
+  Process trajectory("trajectory", with({}));
+  Process estimator("estimator", with({}));
+  Process primary("controller", with({"--name", "controller-a", "--strength", "100"}));
+  Process standby("controller", with({"--name", "controller-b", "--strength", "50", "--scheme", "pd_gravity"}));
+  ASSERT_TRUE(observer.waitFor([&] {
+    const auto* b = observer.status("controller-b");
+    return observer.activeFor(500) && b && b->state == tr::service_state::kRunning;
+  }, 30s));
+  EXPECT_NE(std::string(observer.status("controller-b")->detail.c_str()).find("running pd_gravity"), std::string::npos)
+      << observer.status("controller-b")->detail.c_str();
   const std::size_t events_before = observer.safety_events.size();
   const std::size_t before_kill = observer.history.size();
   primary.kill9();

@@ -98,7 +98,7 @@ Topics topics(std::initializer_list<const char*> keys, const std::string& robot 
 }
 
 const Topics kAll = topics({"joint_state", "setpoint", "estimate", "torque_command", "goal", "status", "safety_event",
-                            "safety_request", "diagnostics"});
+                            "safety_request", "diagnostics", "parameter_request", "parameter_reply"});
 
 // ---- layout and verify -------------------------------------------------------------------------------------
 
@@ -220,11 +220,13 @@ TEST(Keystore, VerifyNamesAMissingFile) {
 TEST(Keystore, PermissionsGrantExactlyTheRulesOfEachService) {
   const std::map<std::string, std::pair<Topics, Topics>> expected = {
       {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "estimate", "safety_request", "status"})}},
-      {"controller", {topics({"torque_command", "diagnostics", "status"}), topics({"joint_state", "setpoint", "estimate", "status"})}},
+      {"controller", {topics({"torque_command", "diagnostics", "status", "parameter_reply"}),
+                      topics({"joint_state", "setpoint", "estimate", "status", "parameter_request"})}},
       {"trajectory", {topics({"setpoint", "status"}), topics({"joint_state", "goal", "status"})}},
-      {"estimator", {topics({"estimate", "status"}), topics({"joint_state", "setpoint", "status"})}},
+      {"estimator", {topics({"estimate", "status", "parameter_reply"}),
+                     topics({"joint_state", "setpoint", "status", "parameter_request"})}},
       {"recorder", {topics({"status"}), topics({"joint_state", "setpoint", "estimate", "torque_command", "diagnostics", "status"})}},
-      {"cli", {topics({"goal", "safety_request"}), kAll}},
+      {"cli", {topics({"goal", "safety_request", "parameter_request"}), kAll}},
       {"observer", {{}, kAll}},
   };
   for (const auto& [service, rules] : expected) {
@@ -254,7 +256,9 @@ TEST(Keystore, OnlyTheOwnerOfEachTopicMayPublishIt) {
   EXPECT_EQ(publishers["rmc/*/goal"], S{"cli"});
   EXPECT_EQ(publishers["rmc/*/safety_request"], S{"cli"});
   EXPECT_EQ(publishers["rmc/*/status"], (S{"bridge", "controller", "trajectory", "estimator", "recorder"}));
-  EXPECT_EQ(publishers.size(), 9u);
+  EXPECT_EQ(publishers["rmc/*/parameter_request"], S{"cli"});
+  EXPECT_EQ(publishers["rmc/*/parameter_reply"], (S{"controller", "estimator"}));
+  EXPECT_EQ(publishers.size(), 11u);
 }
 
 // What each service's code creates (Publisher<TopicId::k...> / Subscriber<...>, StatusReporter = status out,
@@ -290,11 +294,11 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
   };
   const std::map<std::string, std::pair<Topics, Topics>> code = {
       {"bridge", scan({"services/bridge/bridge_main.cpp"})},
-      {"controller", scan({"services/controller/controller_main.cpp"})},
+      {"controller", scan({"services/controller/controller_main.cpp", "services/kit/live_parameters.hpp"})},
       {"trajectory", scan({"services/trajectory/trajectory_main.cpp"})},
-      {"estimator", scan({"services/estimator/estimator_main.cpp"})},
+      {"estimator", scan({"services/estimator/estimator_main.cpp", "services/kit/live_parameters.hpp"})},
       {"recorder", scan({"services/recorder/recorder.hpp"})},
-      {"cli", scan({"cli/goal_command.cpp"})},
+      {"cli", scan({"cli/goal_command.cpp", "cli/param_command.cpp"})},
   };
   for (const auto& [service, used] : code) {
     SCOPED_TRACE(service);
@@ -469,7 +473,7 @@ TEST(Keystore, CreateForOneRobotAndDomain) {
   const auto r = tool("create " + quote(dir.string()) + " --robot ur5 --domain 7 --protection sign");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const Grants g = parsePermissions(dir / "enclaves/rmc/controller/permissions.xml");
-  EXPECT_EQ(g.publish, topics({"torque_command", "diagnostics", "status"}, "ur5"));
+  EXPECT_EQ(g.publish, topics({"torque_command", "diagnostics", "status", "parameter_reply"}, "ur5"));
   const std::string governance = readFile(dir / "enclaves/governance.xml");
   EXPECT_NE(governance.find("<id>7</id>"), std::string::npos) << governance;
   EXPECT_NE(governance.find("<data_protection_kind>SIGN</data_protection_kind>"), std::string::npos);
