@@ -49,7 +49,9 @@ struct ParamOptions {
   std::vector<double> com, inertia;
 };
 
-bool isLiveRole(std::uint8_t role) { return role == tr::role::kController || role == tr::role::kEstimator; }
+bool isLiveRole(std::uint8_t role) {
+  return role == tr::role::kController || role == tr::role::kEstimator || role == tr::role::kBridge;
+}
 
 class ParameterClient {
  public:
@@ -88,7 +90,7 @@ class ParameterClient {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     if (services_.empty())
-      std::cerr << command_ << ": no " << (o_.service.empty() ? "controller or estimator" : "service " + o_.service)
+      std::cerr << command_ << ": no " << (o_.service.empty() ? "controller, estimator or bridge" : "service " + o_.service)
                 << " of robot " << o_.robot << " announces itself on rmc/" << o_.robot << "/status (domain "
                 << options_.domain_id << ", " << options_.backend << ")\n";
     else
@@ -380,9 +382,11 @@ void addCommon(CLI::App& command, ParamOptions& o) {
 
 void registerParamCommands(CLI::App& app) {
   auto o = std::make_shared<ParamOptions>();
-  CLI::App* param = app.add_subcommand("param", "Live parameters of the running controller and estimator: list, get KEY, set KEY=VALUE");
+  CLI::App* param = app.add_subcommand("param", "Live parameters of the running controller, estimator and bridge: list, get KEY, set KEY=VALUE");
   param->add_option("ACTION", o->action, "list | get | set")->required()->check(CLI::IsMember({"list", "get", "set"}));
-  param->add_option("KEY", o->key, "get: KEY (controller.kv, controller.scheme, payload); set: KEY=VALUE");
+  param->add_option("KEY", o->key,
+                    "get: KEY (controller.<gain>, controller.scheme, safety.collision.threshold, "
+                    "safety.max_tracking_error, payload); set: KEY=VALUE");
   param->add_option("--delay", o->delay_s, "set: take effect this long after the newest joint_state [s] (default 0.05)");
   addCommon(*param, *o);
   param->callback([o] {

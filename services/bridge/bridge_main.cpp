@@ -9,6 +9,8 @@
 //   in   rmc/<robot>/safety_request  SafetyRequest  reliable, keep all
 //   out  rmc/<robot>/safety_event    SafetyEvent    reliable, transient local, keep last 50
 //   out  rmc/<robot>/status          ServiceStatus  reliable, transient local, lease 1 s
+//   in   rmc/<robot>/parameter_request  ParameterRequest  reliable, keep all (safety.* thresholds, payload)
+//   out  rmc/<robot>/parameter_reply    ParameterReply    reliable, keep all (bridge_parameters.hpp)
 //
 // Per cycle k: driver.read -> publish joint_state k -> wait for torque_command k (real time: until 0.9 T
 // after the state; lockstep: until it arrives, bounded by the step timeout) -> check (robot, session, step,
@@ -34,6 +36,7 @@
 #include <thread>
 
 #include "../kit/kit.hpp"
+#include "bridge_parameters.hpp"
 #include "rmc/bridge/bridge_core.hpp"
 #include "rmc/bridge/driver.hpp"
 #include "rmc/bridge/driver_loader.hpp"
@@ -256,6 +259,7 @@ class BridgeService {
     request_sub_ = std::make_unique<tr::Subscriber<tr::TopicId::kSafetyRequest>>(
         kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSafetyRequest]);
     liveliness_sub_events_ = 0;
+    parameters_ = std::make_unique<BridgeParameters>(kit_, core_, model_, last_step_);
   }
 
   int run() {
@@ -274,7 +278,9 @@ class BridgeService {
       running_ = true;
     }
     kit_.enableCallbacks();
+    parameters_->start();
     const int code = lockstep_ ? runLockstep() : runRealTime();
+    parameters_->stop();
     {
       const std::lock_guard lock(kit_.mutex());
       running_ = false;
@@ -653,6 +659,7 @@ class BridgeService {
   std::int32_t seen_alive_ = -1, seen_not_alive_ = 0;
   std::int64_t liveliness_sub_events_ = 0;
   bool lockstep_ = false;
+  std::unique_ptr<BridgeParameters> parameters_;   // last: stopped and destroyed first
 };
 
 }  // namespace

@@ -727,3 +727,51 @@ TEST(SafetySupervisor, StopTimeBoundAsDocumented) {
 }
 
 }  // namespace
+
+namespace {
+
+// Live thresholds (`rmc param set safety.*`, issue 14): checked (n finite values > 0), applied between cycles.
+TEST(SafetySupervisor, LiveThresholdsAreCheckedAndTakeEffectAtTheNextCycle) {
+  const rmc::dynamics::Model model = loadRobot("planar2");
+  SupervisorConfig config;
+  config.collision_detection = false;
+  SafetySupervisor supervisor(model, config);
+  EXPECT_FALSE(supervisor.setCollisionThreshold(Eigen::Vector2d(10, 10))) << "collision detection is off";
+  EXPECT_FALSE(supervisor.setMaxTrackingError(Eigen::Vector2d(0.1, -0.1))) << "negative";
+  EXPECT_FALSE(supervisor.setMaxTrackingError(Eigen::Vector2d(0.1, kNan))) << "NaN";
+  EXPECT_FALSE(supervisor.setMaxTrackingError(Eigen::VectorXd::Constant(3, 0.1))) << "wrong size";
+  EXPECT_TRUE(std::isinf(supervisor.maxTrackingError()[0])) << "nothing changed";
+
+  const Eigen::VectorXd q = Eigen::Vector2d(0.3, -0.4), qd = Eigen::VectorXd::Zero(2);
+  const Eigen::VectorXd command = Eigen::Vector2d(0.1, -0.05);
+  Eigen::VectorXd tau(2);
+  activate(supervisor, q, command, tau);
+  const Eigen::VectorXd q_d = q + Eigen::Vector2d(0.0, 0.05);
+  auto cycle = [&](std::int64_t k) {
+    rmc::safety::SupervisorInput in;
+    in.t = k * 1e-3;
+    in.step = k;
+    in.q = &q;
+    in.qd = &qd;
+    in.command = &command;
+    in.q_d = &q_d;
+    supervisor.cycle(in, tau);
+  };
+  cycle(1);
+  EXPECT_EQ(supervisor.state(), state::kActive) << "0.05 rad of error, no limit yet";
+  ASSERT_TRUE(supervisor.setMaxTrackingError(Eigen::Vector2d(kInf, 0.01)));
+  EXPECT_EQ(supervisor.maxTrackingError()[1], 0.01);
+  cycle(2);
+  EXPECT_EQ(supervisor.state(), state::kStopping);
+  EXPECT_TRUE(hasEvent(drainEvents(supervisor), reason::kTrackingError, 1));
+
+  SupervisorConfig with_collision;
+  with_collision.collision_detection = true;
+  SafetySupervisor other(model, with_collision);
+  EXPECT_FALSE(other.setCollisionThreshold(Eigen::Vector2d(10, 0)));
+  EXPECT_FALSE(other.setCollisionThreshold(Eigen::Vector2d(10, kInf)));
+  ASSERT_TRUE(other.setCollisionThreshold(Eigen::Vector2d(10, 12)));
+  EXPECT_EQ(other.collisionThreshold()[1], 12.0);
+}
+
+}  // namespace

@@ -80,6 +80,12 @@ if [ "$case" = switch ]; then
   kv=$(get controller.kv)
   [ "$kv" = "[50,50,50,50,5,5,1.5]" ] || fail "after a refused set controller.kv is '$kv'"
   echo "ok: refused with: $(head -1 "$work/refused.err")"
+  # A supervisor threshold of the bridge, live.
+  "$rmc" param set "safety.max_tracking_error=0.5" "${ops[@]}" >"$work/bridge_set.out" 2>"$work/bridge_set.err" \
+    || fail "param set safety.max_tracking_error: $(cat "$work/bridge_set.err")"
+  limit=$(get safety.max_tracking_error)
+  [ "$limit" = "[0.5,0.5,0.5,0.5,0.5,0.5,0.5]" ] || fail "param get safety.max_tracking_error printed '$limit'"
+  echo "ok: safety.max_tracking_error = $limit"
   "$rmc" switch no_such_scheme "${ops[@]}" >/dev/null 2>"$work/unknown.err"
   code=$?
   [ $code = 1 ] || fail "an unknown scheme: exit $code, expected 1"

@@ -219,7 +219,8 @@ TEST(Keystore, VerifyNamesAMissingFile) {
 
 TEST(Keystore, PermissionsGrantExactlyTheRulesOfEachService) {
   const std::map<std::string, std::pair<Topics, Topics>> expected = {
-      {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "estimate", "safety_request", "status"})}},
+      {"bridge", {topics({"joint_state", "safety_event", "status", "parameter_reply"}),
+                  topics({"torque_command", "estimate", "safety_request", "status", "parameter_request"})}},
       {"controller", {topics({"torque_command", "diagnostics", "status", "parameter_reply"}),
                       topics({"joint_state", "setpoint", "estimate", "status", "parameter_request"})}},
       {"trajectory", {topics({"setpoint", "status"}), topics({"joint_state", "goal", "status"})}},
@@ -257,7 +258,7 @@ TEST(Keystore, OnlyTheOwnerOfEachTopicMayPublishIt) {
   EXPECT_EQ(publishers["rmc/*/safety_request"], S{"cli"});
   EXPECT_EQ(publishers["rmc/*/status"], (S{"bridge", "controller", "trajectory", "estimator", "recorder"}));
   EXPECT_EQ(publishers["rmc/*/parameter_request"], S{"cli"});
-  EXPECT_EQ(publishers["rmc/*/parameter_reply"], (S{"controller", "estimator"}));
+  EXPECT_EQ(publishers["rmc/*/parameter_reply"], (S{"bridge", "controller", "estimator"}));
   EXPECT_EQ(publishers.size(), 11u);
 }
 
@@ -293,7 +294,7 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
     return used;
   };
   const std::map<std::string, std::pair<Topics, Topics>> code = {
-      {"bridge", scan({"services/bridge/bridge_main.cpp"})},
+      {"bridge", scan({"services/bridge/bridge_main.cpp", "services/bridge/bridge_parameters.hpp"})},
       {"controller", scan({"services/controller/controller_main.cpp", "services/kit/live_parameters.hpp"})},
       {"trajectory", scan({"services/trajectory/trajectory_main.cpp"})},
       {"estimator", scan({"services/estimator/estimator_main.cpp", "services/kit/live_parameters.hpp"})},

@@ -846,4 +846,20 @@ const char* reasonName(std::uint16_t value) {
   return "UNKNOWN";
 }
 
+bool SafetySupervisor::setCollisionThreshold(const Eigen::VectorXd& threshold) {
+  if (!config_.collision_detection || threshold.size() != collision_threshold_.size()) return false;
+  for (Eigen::Index i = 0; i < threshold.size(); ++i)
+    if (!std::isfinite(threshold[i]) || !(threshold[i] > 0.0)) return false;
+  collision_threshold_ = threshold;
+  return true;
+}
+
+bool SafetySupervisor::setMaxTrackingError(const Eigen::VectorXd& limit) {
+  if (limit.size() != max_tracking_error_.size()) return false;
+  for (Eigen::Index i = 0; i < limit.size(); ++i)
+    if (std::isnan(limit[i]) || !(limit[i] > 0.0)) return false;
+  max_tracking_error_ = limit;
+  return true;
+}
+
 }  // namespace rmc::safety

@@ -209,6 +209,7 @@ bool BridgeCore::decide(std::int64_t k, double t, Eigen::VectorXd& tau_out) {
   for (const EstimateSlot& slot : estimates_)
     if (slot.step >= 0 && slot.step <= wanted && (!used || slot.step > used->step)) used = &slot;
   if (used) in.phi_hat = &used->phi;
+  else if (payload_phi_.size() == 10 * n_) in.phi_hat = &payload_phi_;
   supervisor_->cycle(in, tau_out);
   clamped_ = supervisor_->lastCycleClamped();
   drainSupervisor();
@@ -289,6 +290,10 @@ bool BridgeCore::popEvent(SupervisorEvent& event) {
   event_head_ = (event_head_ + 1) % events_.size();
   --event_count_;
   return true;
+}
+
+void BridgeCore::setPayloadParameters(const Eigen::VectorXd& phi) {
+  if (phi.size() == 0 || phi.size() == 10 * n_) payload_phi_ = phi;
 }
 
 }  // namespace rmc::bridge

@@ -178,6 +178,15 @@ class SafetySupervisor {
   // nullptr).
   void attachBlackBox(BlackBox* box) { black_box_ = box; }
 
+  // Live thresholds (`rmc param set safety.collision.threshold=...`, applied between cycles). Each takes n
+  // finite values > 0; false (nothing changed) otherwise, or for the collision threshold while the collision
+  // detection is off. No allocation (the sizes are the joints').
+  bool setCollisionThreshold(const Eigen::VectorXd& threshold);
+  bool setMaxTrackingError(const Eigen::VectorXd& limit);   // +inf: off for that joint
+  const Eigen::VectorXd& collisionThreshold() const { return collision_threshold_; }
+  const Eigen::VectorXd& maxTrackingError() const { return max_tracking_error_; }
+  bool collisionDetection() const { return config_.collision_detection; }
+
   // Controlled-stop bound for the docs / tests: command_timeout_s + max_i(|qd_i| / stop_deceleration_i)
   // + 5 / stop_gain. STOPPING ends (-> HOLD) when every |qd_i| <= stop_velocity_tolerance or, at the latest,
   // when this budget (measured from entering STOPPING, without the timeout) is spent (-> HOLD if every |qd_i|

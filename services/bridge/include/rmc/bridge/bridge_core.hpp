@@ -72,6 +72,10 @@ class BridgeCore {
   // newest of step <= k - 1), as rmc sim does. Other sizes or non-finite values are ignored (the observer keeps
   // the parameters it has).
   void onEstimate(std::int64_t step, const double* phi, std::size_t size);
+  // A payload the operator told about (`rmc payload set`): the parameters (10 n) of the model with it, used by
+  // the collision observer when no estimate is there (a scheme without an estimation law); empty: none.
+  // Call between cycles; sizes other than 10 n are ignored.
+  void setPayloadParameters(const Eigen::VectorXd& phi);
   // Lockstep: the cycle's command may overtake the estimate it was computed with (another topic); the cycle is
   // decided once that estimate arrived. Always true in real time and without a command.
   bool estimateReady() const {
@@ -119,6 +123,7 @@ class BridgeCore {
   };
   std::array<EstimateSlot, 4> estimates_{};
   std::int64_t phi_step_ = -1;   // the newest estimate's step
+  Eigen::VectorXd payload_phi_;  // the model with the operator's payload (empty: none)
   std::int64_t command_arrival_ns_ = 0;
   // Arbitration between controllers.
   std::int32_t strongest_strength_ = -1;

@@ -1,0 +1,184 @@
+// The bridge's live parameters (issue 14), on parameter_request / parameter_reply beside the controller's and
+// the estimator's: the supervisor's thresholds and the payload the operator told about.
+//   safety.collision.threshold   [N m] per joint, > 0 (only while the collision detection is on)
+//   safety.max_tracking_error    [rad] per joint, > 0 (.inf: off for a joint)
+//   payload                      rmc payload set|clear: the collision observer's model when no estimate is there
+// Requests are handled on a thread of normal priority of their own (parsing allocates; the loop never waits for
+// it); a change is applied between two cycles under the kit's mutex, without allocating.
+#pragma once
+
+#include <pthread.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <thread>
+
+#include "../kit/kit.hpp"
+#include "rmc/bridge/bridge_core.hpp"
+#include "rmc/core/live_parameters.hpp"
+#include "rmc/dynamics/inertial_parameters.hpp"
+
+namespace rmc::services {
+
+class BridgeParameters {
+ public:
+  BridgeParameters(ServiceKit& kit, rmc::bridge::BridgeCore& core, const rmc::dynamics::Model& model,
+                   const std::int64_t& last_step)
+      : kit_(kit),
+        core_(core),
+        model_(model),
+        last_step_(last_step),
+        requests_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterRequest]),
+        replies_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterReply]) {}
+  ~BridgeParameters() { stop(); }
+
+  void start() {
+    thread_ = std::thread([this] {
+      sched_param normal{};
+      pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);   // not the loop's SCHED_FIFO
+      while (!stop_.load()) {
+        poll();
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    });
+  }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void poll() {
+    tr::ParameterRequest r;
+    while (requests_.take(r)) {
+      if (!(r.robot == kit_.setup().robot)) continue;
+      if (!r.service.view().empty() && !(r.service == kit_.setup().instance)) continue;
+      auto [it, inserted] = seen_.try_emplace(r.issuer.str(), r.request_id);
+      if (!inserted) {
+        if (r.request_id <= it->second) continue;
+        it->second = r.request_id;
+      }
+      handle(r);
+    }
+  }
+
+  void reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step, const std::string& key,
+             const std::string& value, const std::string& detail) {
+    tr::ParameterReply m;
+    m.robot.assign(kit_.setup().robot);
+    m.service.assign(kit_.setup().instance);
+    m.issuer = request.issuer;
+    m.request_id = request.request_id;
+    m.stamp_ns = tr::wallClockNs();
+    m.kind = request.kind;
+    m.result = result;
+    m.step = step;
+    m.key.assignTruncated(key);
+    m.value.assignTruncated(value);
+    m.detail.assignTruncated(detail);
+    replies_.write(m);
+  }
+
+  std::string valueOf(const std::string& key) {
+    const std::lock_guard lock(kit_.mutex());
+    auto& s = core_.supervisor();
+    if (key == "safety.collision.threshold")
+      return s.collisionDetection() ? rmc::core::formatNumbers(s.collisionThreshold(), true) : std::string("off");
+    if (key == "safety.max_tracking_error") return rmc::core::formatNumbers(s.maxTrackingError(), true);
+    return has_payload_ ? payload_.link + ":" + rmc::core::formatPayload(payload_) : "none";
+  }
+
+  void handle(const tr::ParameterRequest& request) {
+    namespace p = tr::parameter;
+    const std::string key = request.key.str();
+    const std::string value = request.value.str();
+    static const char* kCollision = "[N m] > 0, per joint: the supervisor's collision threshold on the estimated external torque";
+    static const char* kTracking = "[rad] > 0 (.inf: off), per joint: the supervisor's tracking-error limit |q_d - q|";
+    auto refuse = [&](const std::string& why) {
+      spdlog::warn("parameter {} {}: refused: {}", p::kindName(request.kind), key, why);
+      reply(request, p::kRefused, -1, key, value, why);
+    };
+    const bool threshold_key = key == "safety.collision.threshold" || key == "safety.max_tracking_error";
+    switch (request.kind) {
+      case p::kList:
+        reply(request, p::kOk, -1, "safety.collision.threshold", valueOf("safety.collision.threshold"), kCollision);
+        reply(request, p::kOk, -1, "safety.max_tracking_error", valueOf("safety.max_tracking_error"), kTracking);
+        return;
+      case p::kGet:
+        if (threshold_key || key == "payload")
+          return reply(request, p::kOk, -1, key, valueOf(key),
+                       key == "payload" ? "" : (key == "safety.collision.threshold" ? kCollision : kTracking));
+        return reply(request, p::kUnknownKey, -1, key, "", key + ": not a key of the bridge");
+      case p::kSet: {
+        if (!threshold_key) return reply(request, p::kUnknownKey, -1, key, "", key + ": not a key of the bridge");
+        rmc::control::RawParameter raw;
+        std::string error;
+        if (!rmc::core::parseParameterValue(key, value, raw, error)) return refuse(error);
+        const int n = model_.dof();
+        if (raw.is_text || (raw.numbers.size() != 1 && static_cast<int>(raw.numbers.size()) != n))
+          return refuse(key + ": expected a number or " + std::to_string(n) + " numbers (one per joint)");
+        Eigen::VectorXd v(n);
+        for (int i = 0; i < n; ++i) v[i] = raw.numbers.size() == 1 ? raw.numbers[0] : raw.numbers[static_cast<std::size_t>(i)];
+        const bool collision = key == "safety.collision.threshold";
+        for (int i = 0; i < n; ++i) {
+          const bool bad = collision ? !(std::isfinite(v[i]) && v[i] > 0.0) : (std::isnan(v[i]) || !(v[i] > 0.0));
+          if (bad)
+            return refuse(key + "[" + std::to_string(i) + "] (joint " + model_.joint_names[static_cast<std::size_t>(i)] +
+                          "): " + rmc::core::formatNumbers(v.segment(i, 1), false) + " is out of range, expected " +
+                          (collision ? "a finite number > 0 [N m]" : "> 0 [rad] (.inf: off)"));
+        }
+        std::int64_t step = -1;
+        {
+          const std::lock_guard lock(kit_.mutex());
+          auto& s = core_.supervisor();
+          if (collision && !s.collisionDetection())
+            return refuse("safety.collision.threshold: the collision detection is off (safety.collision.enabled: "
+                          "false in the scenario): turn it on there");
+          if (!(collision ? s.setCollisionThreshold(v) : s.setMaxTrackingError(v))) return refuse(key + ": not applied");
+          step = last_step_ + 1;
+        }
+        spdlog::info("parameter {} = {}: applied from step {}", key, rmc::core::formatNumbers(v, true), step);
+        return reply(request, p::kOk, step, key, rmc::core::formatNumbers(v, true), "applied from step " + std::to_string(step));
+      }
+      case p::kPayloadSet:
+      case p::kPayloadClear: {
+        rmc::core::Payload payload;
+        std::string error;
+        Eigen::VectorXd phi;
+        if (request.kind == p::kPayloadSet) {
+          rmc::dynamics::Model with;
+          if (!rmc::core::parsePayload(key, value, payload, error)) return refuse(error);
+          if (!rmc::core::modelWithPayload(model_, payload, with, error)) return refuse(error);
+          phi = rmc::dynamics::modelParameters(with);
+        }
+        std::int64_t step = -1;
+        {
+          const std::lock_guard lock(kit_.mutex());
+          core_.setPayloadParameters(phi);
+          has_payload_ = request.kind == p::kPayloadSet;
+          payload_ = payload;
+          step = last_step_ + 1;
+        }
+        const std::string shown = has_payload_ ? payload.link + ":" + rmc::core::formatPayload(payload) : "none";
+        return reply(request, p::kOk, step, "payload", shown, "the collision observer's model from step " + std::to_string(step));
+      }
+      default:
+        return reply(request, p::kUnknownKey, -1, key, "", "the bridge has no control law (the controller answers)");
+    }
+  }
+
+  ServiceKit& kit_;
+  rmc::bridge::BridgeCore& core_;
+  const rmc::dynamics::Model& model_;
+  const std::int64_t& last_step_;
+  tr::Subscriber<tr::TopicId::kParameterRequest> requests_;
+  tr::Publisher<tr::TopicId::kParameterReply> replies_;
+  std::map<std::string, std::uint32_t> seen_;
+  rmc::core::Payload payload_;
+  bool has_payload_ = false;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace rmc::services
