@@ -1,10 +1,15 @@
 // rmc_bench_dynamics: every dynamics algorithm on the five robots and on random chains of 2..64 bodies, with
 // Orocos KDL's RNEA, mass matrix, Coriolis vector and gravity in the same binary (BM_Kdl*).
 //   build/bin/rmc_bench_dynamics --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
-// Names: BM_<Algorithm>/<robot>, e.g. BM_Rnea/panda, BM_KdlRnea/panda, BM_Aba/chain32.
+// Names: BM_<Algorithm>/<robot>, e.g. BM_Rnea/panda, BM_KdlRnea/panda, BM_Aba/chain32. Configured with
+// -DRMC_PINOCCHIO_SOURCE=<Pinocchio source tree>, it also has Pinocchio's algorithms as BM_Pin<Algorithm>/<robot>
+// (bench_pinocchio.cpp), so that rmc/Pinocchio ratios come from one run.
 #include <benchmark/benchmark.h>
 
+#include <fstream>
 #include <functional>
+#include <iostream>
+#include <sstream>
 #include <memory>
 #include <random>
 #include <string>
@@ -13,6 +18,9 @@
 #include "kdl_reference.hpp"
 #include "random_urdf.hpp"
 #include "rmc/dynamics.hpp"
+#ifdef RMC_WITH_PINOCCHIO
+#include "pinocchio_benchmarks.hpp"
+#endif
 
 namespace {
 
@@ -163,6 +171,10 @@ void setUp() {
     r->name = name;
     r->path = std::string(RMC_SOURCE_DIR) + "/config/robots/" + name + ".urdf";
     r->model = std::make_unique<Model>(buildModelFromUrdfFile(r->path));
+    std::ifstream file(r->path);
+    std::stringstream text;
+    text << file.rdbuf();
+    r->xml = text.str();
     r->kdl = std::make_unique<rmc::test::KdlReference>(rmc::test::KdlReference::fromFile(r->path));
     robots().push_back(std::move(r));
   }
@@ -180,7 +192,12 @@ void setUp() {
     robots().push_back(std::move(r));
   }
   for (auto& r : robots()) addStates(*r);
-  for (auto& r : robots()) registerAll(r.get());
+  for (auto& r : robots()) {
+    registerAll(r.get());
+#ifdef RMC_WITH_PINOCCHIO
+    rmc::bench::registerPinocchioBenchmarks(r->name, r->xml, *r->model, r->q, r->qd, r->qdd);
+#endif
+  }
 }
 
 }  // namespace
