@@ -1,95 +1,147 @@
 #include "rmc/dynamics/rnea.hpp"
 
-#include "joint.hpp"
+#include "kernels.hpp"
 
 namespace rmc::dynamics {
 
 namespace {
 
-// Shared body of rnea() (with_acceleration) and nonlinearEffects() (qdd = 0).
-template <bool kWithAcceleration>
-void rneaPasses(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
-                const Eigen::Ref<const Eigen::VectorXd>& qd, const double* qdd, Eigen::VectorXd& out) {
-  using detail::index;
-  const int n = model.num_bodies;
-  for (int i = 0; i < n; ++i) {
-    const std::size_t k = index(i);
-    SpatialTransform& x = data.parent_transform[k];
-    detail::jointTransform(model, i, q[i], x);
-    Motion& v = data.velocity[k];
-    Motion& a = data.acceleration[k];
+using detail::SV;
+using detail::V3;
+
+// Forward step of rnea() / nonlinearEffects() for body k of joint kind K: X_k(q), v_k, a_k (with -g as the
+// base acceleration, Featherstone's trick) and the body force f_k = I a + v x* I v.
+template <int K, bool kWithAcceleration>
+RMC_BODY_STEP void rneaForwardStep(
+    const Model& model, Data& data, std::size_t k, double q, double qd, double qdd) {
+  const detail::Subspace<K> s(model, k);
+  SpatialTransform& x = data.parent_transform[k];
+  detail::jointTransform<K>(model, k, q, x);
+  const int parent = model.parent[k];
+  SV v, a;
+  if (parent < 0) {
+    v = SV{{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+    a.ang = {0.0, 0.0, 0.0};
+    a.lin = -detail::rotate(x.rotation, detail::load(model.gravity));
+    s.add(v, qd);
+  } else {
+    const std::size_t p = static_cast<std::size_t>(parent);
+    v = detail::motionToChild(x, detail::load(data.velocity[p]));
+    a = detail::motionToChild(x, detail::load(data.acceleration[p]));
+    s.add(v, qd);
+    s.addCross(a, v, qd);
+  }
+  if constexpr (kWithAcceleration) s.add(a, qdd);
+  detail::store(v, data.velocity[k]);
+  detail::store(a, data.acceleration[k]);
+  const detail::Inertia inertia = detail::load(model.inertia[k]);
+  const SV momentum = detail::inertiaTimes(inertia, v);
+  detail::store(detail::inertiaTimes(inertia, a) + detail::crossForce(v, momentum), data.force[k]);
+}
+
+// Backward pass shared by the inverse-dynamics recursions: out_i = S_i^T f_i, f_parent += X^T f_i.
+inline void forceBackwardPass(const Model& model, Data& data, Eigen::VectorXd& out) {
+  for (int i = model.num_bodies - 1; i >= 0; --i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const SV f = detail::load(data.force[k]);
+    detail::withJointKind(model, k,
+                          [&](auto kind) { out[i] = detail::Subspace<kind()>(model, k).project(f); });
     const int parent = model.parent[k];
-    if (parent < 0) {
-      // Base acceleration -g (Featherstone's trick): gravity enters as a fictitious upward acceleration.
-      v = detail::jointMotion(model, i, qd[i]);
-      a.angular.setZero();
-      a.linear.noalias() = -(x.rotation * model.gravity);
-    } else {
-      v = transformMotion(x, data.velocity[index(parent)]);
-      detail::addJointMotion(model, i, qd[i], v);
-      a = transformMotion(x, data.acceleration[index(parent)]);
-      detail::addCrossJointMotion(model, i, v, qd[i], a);
+    if (parent >= 0) {
+      detail::accumulate(detail::forceToParent(data.parent_transform[k], f),
+                         data.force[static_cast<std::size_t>(parent)]);
     }
-    if constexpr (kWithAcceleration) detail::addJointMotion(model, i, qdd[i], a);
-    const RigidBodyInertia& inertia = model.inertia[k];
-    data.force[k] = applyInertia(inertia, a);
-    data.force[k] += crossForce(v, applyInertia(inertia, v));
   }
-  for (int i = n - 1; i >= 0; --i) {
-    const std::size_t k = index(i);
-    out[i] = detail::jointProjection(model, i, data.force[k]);
-    const int parent = model.parent[k];
-    if (parent >= 0) data.force[index(parent)] += transformForceToParent(data.parent_transform[k], data.force[k]);
+}
+
+template <bool kWithAcceleration>
+void rneaPasses(const Model& model,
+                Data& data,
+                const Eigen::Ref<const Eigen::VectorXd>& q,
+                const Eigen::Ref<const Eigen::VectorXd>& qd,
+                const double* qdd,
+                Eigen::VectorXd& out) {
+  for (int i = 0; i < model.num_bodies; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const double qdd_i = kWithAcceleration ? qdd[i] : 0.0;
+    detail::withJointKind(model, k, [&](auto kind) {
+      rneaForwardStep<kind(), kWithAcceleration>(model, data, k, q[i], qd[i], qdd_i);
+    });
   }
+  forceBackwardPass(model, data, out);
+}
+
+// Forward step of slotineLiTorque(): v, v_r, a_r and f = I a_r + B(I, v) v_r with the skew-consistent
+// body-frame factorisation B(I, v) v_r = 1/2 [v x* (I v_r) + I (v x v_r) + v_r x* (I v)].
+template <int K>
+RMC_BODY_STEP void slotineLiStep(
+    const Model& model, Data& data, std::size_t k, double q, double qd, double qd_r, double qdd_r) {
+  const detail::Subspace<K> s(model, k);
+  SpatialTransform& x = data.parent_transform[k];
+  detail::jointTransform<K>(model, k, q, x);
+  const int parent = model.parent[k];
+  SV v, vr, ar;
+  if (parent < 0) {
+    v = SV{{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+    vr = v;
+    ar.ang = {0.0, 0.0, 0.0};
+    ar.lin = -detail::rotate(x.rotation, detail::load(model.gravity));
+    s.add(v, qd);
+    s.add(vr, qd_r);
+  } else {
+    const std::size_t p = static_cast<std::size_t>(parent);
+    v = detail::motionToChild(x, detail::load(data.velocity[p]));
+    vr = detail::motionToChild(x, detail::load(data.reference_velocity[p]));
+    ar = detail::motionToChild(x, detail::load(data.acceleration[p]));
+    s.add(v, qd);
+    s.add(vr, qd_r);
+    s.addCross(ar, vr, qd);
+  }
+  s.add(ar, qdd_r);
+  detail::store(v, data.velocity[k]);
+  detail::store(vr, data.reference_velocity[k]);
+  detail::store(ar, data.acceleration[k]);
+  const detail::Inertia inertia = detail::load(model.inertia[k]);
+  const SV w = detail::crossMotion(v, vr);
+  const SV driven{ar.ang + 0.5 * w.ang, ar.lin + 0.5 * w.lin};
+  const SV half = detail::crossForce(v, detail::inertiaTimes(inertia, vr)) +
+                  detail::crossForce(vr, detail::inertiaTimes(inertia, v));
+  const SV f = detail::inertiaTimes(inertia, driven);
+  detail::store(SV{f.ang + 0.5 * half.ang, f.lin + 0.5 * half.lin}, data.force[k]);
 }
 
 }  // namespace
 
-const Eigen::VectorXd& rnea(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+const Eigen::VectorXd& rnea(const Model& model,
+                            Data& data,
+                            const Eigen::Ref<const Eigen::VectorXd>& q,
                             const Eigen::Ref<const Eigen::VectorXd>& qd,
                             const Eigen::Ref<const Eigen::VectorXd>& qdd) {
   rneaPasses<true>(model, data, q, qd, qdd.data(), data.tau);
   return data.tau;
 }
 
-const Eigen::VectorXd& nonlinearEffects(const Model& model, Data& data,
+const Eigen::VectorXd& nonlinearEffects(const Model& model,
+                                        Data& data,
                                         const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd) {
   rneaPasses<false>(model, data, q, qd, nullptr, data.nle);
   return data.nle;
 }
 
-const Eigen::VectorXd& slotineLiTorque(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+const Eigen::VectorXd& slotineLiTorque(const Model& model,
+                                       Data& data,
+                                       const Eigen::Ref<const Eigen::VectorXd>& q,
                                        const Eigen::Ref<const Eigen::VectorXd>& qd,
                                        const Eigen::Ref<const Eigen::VectorXd>& qd_reference,
                                        const Eigen::Ref<const Eigen::VectorXd>& qdd_reference) {
-  using detail::index;
-  const int n = model.num_bodies;
-  for (int i = 0; i < n; ++i) {
-    const std::size_t k = index(i);
-    detail::slotineLiForwardStep(model, data, i, q[i], qd[i], qd_reference[i], qdd_reference[i]);
-    const Motion& v = data.velocity[k];
-    const Motion& vr = data.reference_velocity[k];
-    const Motion& ar = data.acceleration[k];
-    // f = I a_r + B(I, v) v_r with the skew-consistent body-frame factorisation
-    // B(I, v) v_r = 1/2 [v x* (I v_r) + I (v x v_r) + v_r x* (I v)].
-    const RigidBodyInertia& inertia = model.inertia[k];
-    Motion w = crossMotion(v, vr);
-    w.angular = ar.angular + 0.5 * w.angular;
-    w.linear = ar.linear + 0.5 * w.linear;
-    Force f = applyInertia(inertia, w);
-    Force half = crossForce(v, applyInertia(inertia, vr));
-    half += crossForce(vr, applyInertia(inertia, v));
-    f.angular += 0.5 * half.angular;
-    f.linear += 0.5 * half.linear;
-    data.force[k] = f;
+  for (int i = 0; i < model.num_bodies; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    detail::withJointKind(model, k, [&](auto kind) {
+      slotineLiStep<kind()>(model, data, k, q[i], qd[i], qd_reference[i], qdd_reference[i]);
+    });
   }
-  for (int i = n - 1; i >= 0; --i) {
-    const std::size_t k = index(i);
-    data.tau[i] = detail::jointProjection(model, i, data.force[k]);
-    const int parent = model.parent[k];
-    if (parent >= 0) data.force[index(parent)] += transformForceToParent(data.parent_transform[k], data.force[k]);
-  }
+  forceBackwardPass(model, data, data.tau);
   return data.tau;
 }
 
