@@ -156,6 +156,48 @@ RMC_KERNEL SV inertiaTimes(const Inertia& in, const SV& v) {
   return {rotationalTimes(in, v.ang) + cross(in.h, v.lin), in.m * v.lin - cross(in.h, v.ang)};
 }
 
+// X^T I X: a child inertia (in child coordinates, about the child origin) in parent coordinates about the
+// parent origin. Rotation I_r = E^T I E (symmetric: T = I E, then six entries of E^T T), h_r = E^T h; then
+// the shift by p, written with h' = h_r + m p so it also holds for m = 0: I' = I_r + (p.h' + p.h_r) 1 - (p
+// h'^T + h_r p^T).
+RMC_KERNEL Inertia inertiaToParent(const SpatialTransform& x, const Inertia& in) {
+  const Eigen::Matrix3d& e = x.rotation;
+  const V3 p = load(x.translation);
+  const V3 hr = rotateTransposed(e, in.h);
+  const V3 h = hr + in.m * p;
+  // T = I E, column by column (I symmetric).
+  const V3 t0 = rotationalTimes(in, {e(0, 0), e(1, 0), e(2, 0)});
+  const V3 t1 = rotationalTimes(in, {e(0, 1), e(1, 1), e(2, 1)});
+  const V3 t2 = rotationalTimes(in, {e(0, 2), e(1, 2), e(2, 2)});
+  const V3 e0{e(0, 0), e(1, 0), e(2, 0)}, e1{e(0, 1), e(1, 1), e(2, 1)}, e2{e(0, 2), e(1, 2), e(2, 2)};
+  const double diagonal = dot(p, h) + dot(p, hr);
+  Inertia out;
+  out.m = in.m;
+  out.h = h;
+  out.ixx = dot(e0, t0) + diagonal - p.x * (h.x + hr.x);
+  out.iyy = dot(e1, t1) + diagonal - p.y * (h.y + hr.y);
+  out.izz = dot(e2, t2) + diagonal - p.z * (h.z + hr.z);
+  out.ixy = dot(e0, t1) - (p.x * h.y + hr.x * p.y);
+  out.ixz = dot(e0, t2) - (p.x * h.z + hr.x * p.z);
+  out.iyz = dot(e1, t2) - (p.y * h.z + hr.y * p.z);
+  return out;
+}
+RMC_KERNEL Inertia operator+(const Inertia& a, const Inertia& b) {
+  return {a.m + b.m,     a.h + b.h,     a.ixx + b.ixx, a.ixy + b.ixy,
+          a.iyy + b.iyy, a.ixz + b.ixz, a.iyz + b.iyz, a.izz + b.izz};
+}
+RMC_KERNEL void store(const Inertia& in, RigidBodyInertia& out) {
+  out.mass = in.m;
+  store(in.h, out.first_moment);
+  Eigen::Matrix3d& i = out.rotational_inertia;
+  i(0, 0) = in.ixx;
+  i(1, 1) = in.iyy;
+  i(2, 2) = in.izz;
+  i(0, 1) = i(1, 0) = in.ixy;
+  i(0, 2) = i(2, 0) = in.ixz;
+  i(1, 2) = i(2, 1) = in.iyz;
+}
+
 // ---- Joint kinds
 // --------------------------------------------------------------------------------------------- kind = 4 *
 // prismatic + axis (0, 1, 2: +-x, +-y, +-z with Model::axis_sign; 3: general Model::axis).
@@ -257,7 +299,8 @@ struct Subspace {
 
 // X_{lambda(i) -> i}(q_i) for joint kind K: E(q) = Rot(axis, q)^T E0, p(q) = p0 (+ R0 axis q for prismatic).
 template <int K>
-RMC_KERNEL void jointTransform(const Model& model, std::size_t k, double q, SpatialTransform& out) {
+RMC_KERNEL void jointTransform(
+    const Model& model, std::size_t k, double q, double s, double c, SpatialTransform& out) {
   const SpatialTransform& tree = model.tree_transform[k];
   const Eigen::Matrix3d& e0 = tree.rotation;
   Eigen::Matrix3d& e = out.rotation;
@@ -268,8 +311,6 @@ RMC_KERNEL void jointTransform(const Model& model, std::size_t k, double q, Spat
     return;
   } else {
     out.translation = tree.translation;
-    double s = 0.0, c = 1.0;
-    rmc::math::sinCos((K & 3) == 3 ? q : model.axis_sign[k] * q, s, c);
     // Rot(axis, angle)^T applied from the left to E0, row by row (rows a, b rotate; the axis row is copied).
     auto rotateRows = [&](int a, int b) {
       for (int col = 0; col < 3; ++col) {
@@ -334,6 +375,74 @@ inline void withJointKind(const Model& model, std::size_t k, F&& f) {
     default:
       f(std::integral_constant<int, 7>{});
       break;
+  }
+}
+
+// sin and cos of n angles at once: rmc::math::sinCos's arithmetic (the same operations in the same order, so
+// the same bits), with the quadrant selected by comparisons instead of a switch. The loop has no branch and
+// vectorises (two angles per SSE2 instruction); the quadrant switch of the scalar version mispredicted on
+// about one joint in four. Angles outside |x| < 1e5 (and NaN) take std::sin / std::cos afterwards, as there.
+inline void sinCosBatch(const double* __restrict angle,
+                        double* __restrict sin_out,
+                        double* __restrict cos_out,
+                        int n) {
+  constexpr double kTwoOverPi = 6.36619772367581382433e-01;
+  constexpr double kPiOver2High = 1.57079632673412561417e+00;
+  constexpr double kPiOver2Low = 6.07710050650619224932e-11;
+  constexpr double kRoundingShift = 6755399441055744.0;
+  for (int i = 0; i < n; ++i) {
+    const double x = angle[i];
+    const double k = (x * kTwoOverPi + kRoundingShift) - kRoundingShift;
+    const double r = (x - k * kPiOver2High) - k * kPiOver2Low;
+    const double z = r * r;
+    const double s =
+        r + r * z *
+                (-1.66666666666666324348e-01 +
+                 z * (8.33333333332248946124e-03 +
+                      z * (-1.98412698298579493134e-04 +
+                           z * (2.75573137070700676789e-06 +
+                                z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+    const double poly =
+        z * (4.16666666666666019037e-02 +
+             z * (-1.38888888888741095749e-03 +
+                  z * (2.48015872894767294178e-05 +
+                       z * (-2.75573143513906633035e-07 +
+                            z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+    const double half_z = 0.5 * z;
+    const double w = 1.0 - half_z;
+    const double c = w + (((1.0 - w) - half_z) + z * poly);
+    // k mod 4 from k - 4 round(k / 4) in {-2, -1, 0, 1, 2} (-2 and 2 are quadrant 2, -1 is quadrant 3).
+    const double m = k - 4.0 * ((k * 0.25 + kRoundingShift) - kRoundingShift);
+    const double mm = m * m;
+    const double sv = mm == 1.0 ? c : s;  // odd quadrant: swap
+    const double cv = mm == 1.0 ? s : c;
+    sin_out[i] = (m == -1.0 || mm == 4.0) ? -sv : sv;  // quadrants 2, 3
+    cos_out[i] = (m == 1.0 || mm == 4.0) ? -cv : cv;   // quadrants 1, 2
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!(std::abs(angle[i]) < 1e5)) {
+      sin_out[i] = std::sin(angle[i]);
+      cos_out[i] = std::cos(angle[i]);
+    }
+  }
+}
+
+// X_i(q_i) of every joint into data.parent_transform, before any recursion. The transforms are independent of
+// each other, so in a loop of their own the sin/cos latency overlaps across joints; computed inside the
+// forward recursion, each body's sin/cos sat on the critical path of the chain (measured, panda: rnea 392 ->
+// 286 ns from this alone, then 286 -> ... with sinCosBatch).
+RMC_BODY_STEP void computeJointTransforms(const Model& model,
+                                          Data& data,
+                                          const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const int n = model.num_bodies;
+  double* angle = data.joint_angle.data();
+  for (int i = 0; i < n; ++i) angle[i] = model.axis_sign[static_cast<std::size_t>(i)] * q[i];
+  sinCosBatch(angle, data.joint_sin.data(), data.joint_cos.data(), n);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    withJointKind(model, k, [&](auto kind) {
+      jointTransform<kind()>(model, k, q[i], data.joint_sin[i], data.joint_cos[i], data.parent_transform[k]);
+    });
   }
 }
 

@@ -57,12 +57,16 @@ Eigen::VectorXd Model::upperPositionLimits() const {
 Data::Data(const Model& model) {
   const auto n = static_cast<std::size_t>(model.num_bodies);
   const Eigen::Index ni = model.num_bodies;
+  joint_angle = Eigen::VectorXd::Zero(ni);
+  joint_sin = Eigen::VectorXd::Zero(ni);
+  joint_cos = Eigen::VectorXd::Ones(ni);
   parent_transform.resize(n);
   velocity.resize(n);
   acceleration.resize(n);
   reference_velocity.resize(n);
   force.resize(n);
   composite_inertia.resize(n);
+  composite_force_columns = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>::Zero(6, ni);
   world_rotation.assign(n, Eigen::Matrix3d::Identity());
   world_translation.assign(n, Eigen::Vector3d::Zero());
   world_motion_subspace.assign(n, Vector6d::Zero());

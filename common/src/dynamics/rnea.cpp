@@ -9,14 +9,12 @@ namespace {
 using detail::SV;
 using detail::V3;
 
-// Forward step of rnea() / nonlinearEffects() for body k of joint kind K: X_k(q), v_k, a_k (with -g as the
-// base acceleration, Featherstone's trick) and the body force f_k = I a + v x* I v.
+// Forward step of rnea() / nonlinearEffects() for body k of joint kind K, X_k(q) already computed: v_k, a_k
+// (with -g as the base acceleration, Featherstone's trick) and the body force f_k = I a + v x* I v.
 template <int K, bool kWithAcceleration>
-RMC_BODY_STEP void rneaForwardStep(
-    const Model& model, Data& data, std::size_t k, double q, double qd, double qdd) {
+RMC_BODY_STEP void rneaForwardStep(const Model& model, Data& data, std::size_t k, double qd, double qdd) {
   const detail::Subspace<K> s(model, k);
-  SpatialTransform& x = data.parent_transform[k];
-  detail::jointTransform<K>(model, k, q, x);
+  const SpatialTransform& x = data.parent_transform[k];
   const int parent = model.parent[k];
   SV v, a;
   if (parent < 0) {
@@ -61,11 +59,12 @@ void rneaPasses(const Model& model,
                 const Eigen::Ref<const Eigen::VectorXd>& qd,
                 const double* qdd,
                 Eigen::VectorXd& out) {
+  detail::computeJointTransforms(model, data, q);
   for (int i = 0; i < model.num_bodies; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const double qdd_i = kWithAcceleration ? qdd[i] : 0.0;
     detail::withJointKind(model, k, [&](auto kind) {
-      rneaForwardStep<kind(), kWithAcceleration>(model, data, k, q[i], qd[i], qdd_i);
+      rneaForwardStep<kind(), kWithAcceleration>(model, data, k, qd[i], qdd_i);
     });
   }
   forceBackwardPass(model, data, out);
@@ -75,10 +74,9 @@ void rneaPasses(const Model& model,
 // body-frame factorisation B(I, v) v_r = 1/2 [v x* (I v_r) + I (v x v_r) + v_r x* (I v)].
 template <int K>
 RMC_BODY_STEP void slotineLiStep(
-    const Model& model, Data& data, std::size_t k, double q, double qd, double qd_r, double qdd_r) {
+    const Model& model, Data& data, std::size_t k, double qd, double qd_r, double qdd_r) {
   const detail::Subspace<K> s(model, k);
-  SpatialTransform& x = data.parent_transform[k];
-  detail::jointTransform<K>(model, k, q, x);
+  const SpatialTransform& x = data.parent_transform[k];
   const int parent = model.parent[k];
   SV v, vr, ar;
   if (parent < 0) {
@@ -135,10 +133,11 @@ const Eigen::VectorXd& slotineLiTorque(const Model& model,
                                        const Eigen::Ref<const Eigen::VectorXd>& qd,
                                        const Eigen::Ref<const Eigen::VectorXd>& qd_reference,
                                        const Eigen::Ref<const Eigen::VectorXd>& qdd_reference) {
+  detail::computeJointTransforms(model, data, q);
   for (int i = 0; i < model.num_bodies; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     detail::withJointKind(model, k, [&](auto kind) {
-      slotineLiStep<kind()>(model, data, k, q[i], qd[i], qd_reference[i], qdd_reference[i]);
+      slotineLiStep<kind()>(model, data, k, qd[i], qd_reference[i], qdd_reference[i]);
     });
   }
   forceBackwardPass(model, data, data.tau);

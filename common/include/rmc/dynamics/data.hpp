@@ -17,12 +17,16 @@ struct Data {
   explicit Data(const Model& model);
 
   // Per body, refreshed by every algorithm that takes q.
+  Eigen::VectorXd joint_angle, joint_sin, joint_cos;   // sign_i q_i and its sin, cos (revolute joints)
   std::vector<SpatialTransform> parent_transform;   // X_{lambda(i) -> i}(q)
   std::vector<Motion> velocity;                     // v_i, body coordinates
   std::vector<Motion> acceleration;                 // a_i (includes -gravity as base acceleration)
   std::vector<Motion> reference_velocity;           // v_r,i of the Slotine-Li recursion
   std::vector<Force> force;                         // f_i, net force transmitted by joint i
-  std::vector<RigidBodyInertia> composite_inertia;  // CRBA
+  std::vector<RigidBodyInertia> composite_inertia;  // CRBA: sum of the children's composite inertias (see crba.cpp)
+  // CRBA: column j holds F_j = I^C_j S_j, expressed in the frame of the body the backward pass has reached;
+  // row-major, so that one transform is applied to a whole subtree's columns in one vectorisable loop.
+  Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> composite_force_columns;
 
   // World (base) frame quantities: forward kinematics and the Coriolis-matrix recursion.
   std::vector<Eigen::Matrix3d> world_rotation;      // body orientation in base coordinates
