@@ -219,7 +219,7 @@ TEST(Keystore, VerifyNamesAMissingFile) {
 
 TEST(Keystore, PermissionsGrantExactlyTheRulesOfEachService) {
   const std::map<std::string, std::pair<Topics, Topics>> expected = {
-      {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "safety_request", "status"})}},
+      {"bridge", {topics({"joint_state", "safety_event", "status"}), topics({"torque_command", "estimate", "safety_request", "status"})}},
       {"controller", {topics({"torque_command", "diagnostics", "status"}), topics({"joint_state", "setpoint", "estimate", "status"})}},
       {"trajectory", {topics({"setpoint", "status"}), topics({"joint_state", "goal", "status"})}},
       {"estimator", {topics({"estimate", "status"}), topics({"joint_state", "setpoint", "status"})}},
@@ -280,6 +280,11 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
       if (std::regex_search(text, std::regex("\\bStatusReporter\\s+\\w+_;"))) used.first.insert("rmc/*/status");
       if (std::regex_search(text, std::regex("\\bStatusBoard\\s+\\w+_;"))) used.second.insert("rmc/*/status");
       if (std::regex_search(text, std::regex("\\bSafetyEventWriter\\s+\\w+_;"))) used.first.insert("rmc/*/safety_event");
+      // The service kit (services/kit/kit.hpp) owns every service's status writer and status board.
+      if (std::regex_search(text, std::regex("\\bServiceKit\\s+\\w+_;"))) {
+        used.first.insert("rmc/*/status");
+        used.second.insert("rmc/*/status");
+      }
     }
     return used;
   };

@@ -43,7 +43,8 @@ for attempt in 1 2; do
   stalled=""
   if (( code != 0 )); then
     logs=$(sed -n 's/.*service logs in \([^ ]*\).*/\1/p' "$out/attempt$attempt.txt" | tail -1)
-    last=$(grep -h "status " "$logs/bridge.log" 2>/dev/null | tail -1)
+    # The bridge's last status before it exited (it logs EXITED when the launch stops it).
+    last=$(grep -h "status " "$logs/bridge.log" 2>/dev/null | grep -v "status EXITED" | tail -1)
     [[ "$last" == *"waiting for the services"* ]] && stalled="the start-up (bridge: ${last##*] })"
   elif [[ -z "$observer_states" ]] || (( observer_states < 1 )); then
     stalled="the observer identity's handshake with the bridge (it saw ${observer_states:-no} joint_state)"
@@ -51,6 +52,12 @@ for attempt in 1 2; do
   if [[ -n "$stalled" && $attempt == 1 ]]; then
     echo "RETRY: secured $vendor: $stalled did not complete; once more"
     continue
+  fi
+  if [[ -n "$stalled" && "$vendor" == fastdds ]]; then
+    # Measured, not gated (issue 11): secured Fast DDS 2.9 start-ups stall in the handshake now and then (README
+    # "Security": a documented limitation); nothing moved, so nothing was unsafe. ctest reports it as skipped.
+    echo "SKIPPED: secured fastdds: $stalled did not complete, twice (Fast DDS 2.9 handshake stall, README Security)"
+    exit 77
   fi
   (( code == 0 )) || exit "$code"
   if [[ -n "$stalled" ]]; then

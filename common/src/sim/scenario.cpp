@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <numbers>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "rmc/dynamics/inertial_parameters.hpp"
@@ -544,6 +546,39 @@ void readTrajectory(const YAML::Node& node,
   }
 }
 
+// The `safety:` section: nested maps flattened to the keys of rmc::safety::safetySchema()
+// ("collision.threshold", ...) and validated against it. The robot URDF's <safety_controller> soft limits are
+// read here too; problems with them are warnings (the URDF limits still apply).
+void readSafety(const YAML::Node& node, const dyn::Model& model, const std::string& urdf_path, Checker& check,
+                rmc::safety::SafetySettings& settings, std::vector<std::string>& warnings) {
+  std::map<std::string, ctl::RawParameter> given;
+  auto take = [&](const YAML::Node& value, const std::string& key) {
+    bool ok = true;
+    ctl::RawParameter raw = rawParameter(value, "safety." + key, check, ok);
+    if (ok) given[key] = std::move(raw);
+  };
+  if (node && check.map(node, "safety", {"collision", "max_tracking_error", "limits"})) {
+    for (const char* group : {"collision", "limits"}) {
+      const YAML::Node section = node[group];
+      if (!section) continue;
+      const bool collision = std::string(group) == "collision";
+      const std::vector<std::string> keys =
+          collision ? std::vector<std::string>{"enabled", "threshold", "observer_gain"}
+                    : std::vector<std::string>{"braking_distance", "margin", "clamp_setpoints"};
+      if (!check.map(section, std::string("safety.") + group, keys)) continue;
+      for (const std::string& key : keys) {
+        if (section[key]) take(section[key], std::string(group) + "." + key);
+      }
+    }
+    if (node["max_tracking_error"]) take(node["max_tracking_error"], "max_tracking_error");
+  }
+  settings = rmc::safety::resolveSafetySettings(given, model, "safety", check.errors);
+  std::vector<std::string> problems;
+  rmc::safety::readUrdfSoftLimits(urdf_path, model, settings.soft_lower_limits, settings.soft_upper_limits,
+                                  problems);
+  for (const std::string& p : problems) warnings.push_back("robot: " + p + " (ignored)");
+}
+
 Scenario loadFromNode(YAML::Node root,
                       const std::string& base_directory,
                       const ScenarioOptions& options,
@@ -555,7 +590,8 @@ Scenario loadFromNode(YAML::Node root,
   s.source = source_name;
   if (!check.map(
           root, "",
-          {"robot", "gravity", "rate_hz", "duration_s", "plant", "trajectory", "controller", "estimator"})) {
+          {"robot", "gravity", "rate_hz", "duration_s", "plant", "trajectory", "controller", "estimator",
+           "safety"})) {
     throw ScenarioError(check.errors);
   }
 
@@ -584,7 +620,23 @@ Scenario loadFromNode(YAML::Node root,
   const YAML::Node plant = root["plant"];
   const bool plant_ok = !plant || check.map(plant, "plant",
                                             {"urdf", "payload", "friction", "disturbance_torque",
-                                             "disturbance_start_s", "initial_q", "initial_qd"});
+                                             "disturbance_start_s", "initial_q", "initial_qd", "engine"});
+  if (plant_ok && plant && plant["engine"]) {
+    // Which engine integrates the plant (docs/sim.md "Plant engines"); everything else stays the same.
+    const YAML::Node engine = plant["engine"];
+    const std::optional<PlantEngineKind> kind =
+        engine.IsScalar() ? plantEngineFromName(engine.Scalar()) : std::optional<PlantEngineKind>();
+    if (!kind) {
+      check.error("plant.engine",
+                  "expected one of: " + std::string(plantEngineNames()) + ", got " + describe(engine));
+    } else if (!plantEngineAvailable(*kind)) {
+      check.error("plant.engine", std::string(plantEngineName(*kind)) +
+                                      ": this build of rmc has no MuJoCo (install libmujoco-dev, e.g. with "
+                                      "scripts/setup.sh, and configure again)");
+    } else {
+      s.plant_engine = *kind;
+    }
+  }
   std::optional<dyn::Model> plant_model;
   if (plant_ok && plant && plant["urdf"]) {
     plant_model = loadUrdf(plant["urdf"], "plant.urdf", base_directory, s.gravity, check, s.warnings,
@@ -737,9 +789,27 @@ Scenario loadFromNode(YAML::Node root,
     }
   }
 
+  if (controller_model) {
+    readSafety(root["safety"], *controller_model, s.robot_path, check, s.safety, s.warnings);
+  }
+
   if (!check.errors.empty()) throw ScenarioError(check.errors);
   s.controller_model = std::move(*controller_model);
   s.plant_model = std::move(*plant_model);
+  if (s.plant_engine == PlantEngineKind::kMujoco) {
+    // MuJoCo compiles the URDF with its own parser: what it rejects (e.g. an inertia violating the triangle
+    // inequality) is a scenario error too, reported here rather than when the run starts.
+    try {
+      makePlant(s);
+    } catch (const std::exception& e) {
+      std::string message = e.what();
+      const std::string prefix = "plant engine mujoco: ";
+      if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+      for (std::size_t at = message.find('\n'); at != std::string::npos; at = message.find('\n', at))
+        message.replace(at, 1, "; ");
+      throw ScenarioError({"plant.engine: mujoco: " + message});
+    }
+  }
   return s;
 }
 
@@ -752,15 +822,52 @@ long Scenario::steps() const {
   return std::lround(duration_s * rate_hz);
 }
 
-Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError({path + ": cannot open the scenario file"});
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError({path + ": " + e.what()});
+namespace {
+// yaml-cpp keeps a repeated key (the loader would read the first and ignore the other) and loads only the first
+// document of a file: both are errors, naming the key path and its line.
+void duplicateKeys(const YAML::Node& node, const std::string& where, std::vector<std::string>& errors) {
+  if (node.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& entry : node) {
+      const std::string key = entry.first.Scalar();
+      const std::string path = where.empty() ? key : where + "." + key;
+      if (!seen.insert(key).second)
+        errors.push_back(path + ": the key appears twice in its map (line " + std::to_string(entry.first.Mark().line + 1) +
+                         "); expected each key once");
+      duplicateKeys(entry.second, path, errors);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) duplicateKeys(node[i], where + "[" + std::to_string(i) + "]", errors);
   }
+}
+
+YAML::Node loadOneDocument(const std::string& text, const std::string& source) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError({source + ": " + e.what()});
+  }
+  if (documents.size() > 1)
+    throw ScenarioError({source + ": " + std::to_string(documents.size()) +
+                         " YAML documents (separated by ---); expected one scenario per file"});
+  YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
+  std::vector<std::string> errors;
+  duplicateKeys(root, "", errors);
+  if (!errors.empty()) {
+    for (std::string& e : errors) e = source + ": " + e;
+    throw ScenarioError(errors);
+  }
+  return root;
+}
+}  // namespace
+
+Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options) {
+  std::ifstream in(path);
+  if (!in || fs::is_directory(path)) throw ScenarioError({path + ": cannot open the scenario file"});
+  std::stringstream text;
+  text << in.rdbuf();
+  const YAML::Node root = loadOneDocument(text.str(), path);
   return loadFromNode(root, fs::path(path).parent_path().string(), options, path);
 }
 
@@ -768,12 +875,7 @@ Scenario loadScenarioString(const std::string& yaml,
                             const std::string& base_directory,
                             const ScenarioOptions& options,
                             const std::string& source_name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError({source_name + ": " + e.what()});
-  }
+  const YAML::Node root = loadOneDocument(yaml, source_name);
   return loadFromNode(root, base_directory, options, source_name);
 }
 
@@ -784,6 +886,15 @@ Plant makePlant(const Scenario& scenario) {
   options.disturbance_torque = scenario.disturbance_torque;
   options.disturbance_start_s = scenario.disturbance_start_s;
   // effort_limits left empty: the plant clamps to its URDF effort limits (unknown limits: no clamp).
+  options.engine = scenario.plant_engine;
+  if (scenario.plant_engine == PlantEngineKind::kMujoco) {
+    // MuJoCo compiles the plant's URDF itself and carries the payload as a body of its own.
+    options.urdf_path = scenario.plant_urdf_path;
+    if (scenario.payload.present) {
+      const PayloadSpec& payload = scenario.payload;
+      options.payload = PlantPayload{payload.link, payload.mass, payload.com, payload.inertia};
+    }
+  }
   Plant plant(scenario.plant_model, options);
   plant.reset(scenario.initial_q, scenario.initial_qd);
   return plant;
@@ -806,7 +917,16 @@ Eigen::VectorXd truePlantParameters(const Scenario& scenario) {
   return dyn::modelParameters(scenario.plant_model);
 }
 
-RunRecord runScenario(const Scenario& scenario) {
+rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep) {
+  rmc::safety::SupervisorConfig config =
+      rmc::safety::bridgeSupervisorDefaults(1.0 / scenario.rate_hz, lockstep);
+  rmc::safety::applySafetySettings(scenario.safety, config);
+  return config;
+}
+
+RunRecord runScenario(const Scenario& scenario) { return runScenario(scenario, RunOptions{}); }
+
+RunRecord runScenario(const Scenario& scenario, const RunOptions& run) {
   if (!scenario.scheme) throw std::invalid_argument("scenario has no scheme");
   Plant plant = makePlant(scenario);
   std::unique_ptr<ctl::ControlLaw> law =
@@ -817,8 +937,14 @@ RunRecord runScenario(const Scenario& scenario) {
     estimator = scenario.scheme->make_estimation_law(scenario.controller_model, scenario.gains);
   }
   const Trajectory trajectory = makeTrajectory(scenario);
-  return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
-                       closedLoopOptions(scenario), truePlantParameters(scenario));
+  if (!run.supervised) {
+    return runClosedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
+                         closedLoopOptions(scenario), truePlantParameters(scenario));
+  }
+  rmc::safety::SafetySupervisor supervisor(scenario.controller_model, makeSupervisorConfig(scenario));
+  supervisor.attachBlackBox(run.black_box);
+  return runSupervisedLoop(plant, *law, estimator.get(), trajectory.setpointFunction(),
+                           closedLoopOptions(scenario), truePlantParameters(scenario), supervisor, run.hooks);
 }
 
 }  // namespace rmc::sim

@@ -2,6 +2,7 @@
 #include "participant.hpp"
 
 #include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -9,6 +10,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
 #include "../backends.hpp"
@@ -24,6 +27,54 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 std::string domainText(int domain_id) { return "Fast DDS (domain " + std::to_string(domain_id) + ")"; }
 
+// Fast DDS logs through a StdoutConsumer by default: its warnings would land in a program's output (JSON lines,
+// CSV) on stdout, and a peer sending oversize samples makes it log one "Deserialization of data failed" per
+// sample. Every vendor log line goes to stderr, rate-limited per category: the first 5, then one per second with
+// the count of those not shown. Installed once, before the first participant.
+class RateLimitedStderrConsumer final : public eprosima::fastdds::dds::LogConsumer {
+ public:
+  void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
+    const std::lock_guard lock(mutex_);
+    const std::string key = std::string(entry.context.category ? entry.context.category : "") + "/" +
+                            std::to_string(static_cast<int>(entry.kind));
+    Counter& c = counters_[key];
+    const auto now = std::chrono::steady_clock::now();
+    ++c.total;
+    if (c.shown >= 5 && now - c.last < std::chrono::seconds(1)) {
+      ++c.suppressed;
+      return;
+    }
+    static const char* const kKinds[] = {"error", "warning", "info"};
+    const int kind = static_cast<int>(entry.kind);
+    std::fprintf(stderr, "[fastdds] [%s] %s: %s", kinds(kind, kKinds), key.substr(0, key.rfind('/')).c_str(),
+                 entry.message.c_str());
+    if (c.suppressed > 0) std::fprintf(stderr, " (%lld more like it not shown)", static_cast<long long>(c.suppressed));
+    std::fputc('\n', stderr);
+    c.suppressed = 0;
+    ++c.shown;
+    c.last = now;
+  }
+
+ private:
+  static const char* kinds(int kind, const char* const* names) { return kind >= 0 && kind <= 2 ? names[kind] : "log"; }
+  struct Counter {
+    long long total = 0, shown = 0, suppressed = 0;
+    std::chrono::steady_clock::time_point last{};
+  };
+  std::mutex mutex_;
+  std::map<std::string, Counter> counters_;
+};
+
+void sendVendorLogToStderr() {
+  static const bool done = [] {
+    namespace log = eprosima::fastdds::dds;
+    log::Log::ClearConsumers();
+    log::Log::RegisterConsumer(std::make_unique<RateLimitedStderrConsumer>());
+    return true;
+  }();
+  (void)done;
+}
+
 }  // namespace
 
 // ---- ParticipantCore ---------------------------------------------------------------------------------------
@@ -32,6 +83,7 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options)
       domain_id_(options.domain_id),
       data_sharing_(options.fastdds_shared_memory),
       permissions_file_(options.security.enabled() ? options.security.permissions : std::string()) {
+  sendVendorLogToStderr();
   // Fast DDS 2.9 calls exit() when a domain's ports overflow (domain > 232): refuse here instead.
   if (options.domain_id < 0 || options.domain_id > 232)
     throw std::runtime_error(domainText(domain_id_) + ": domain id must be 0..232");
@@ -262,16 +314,24 @@ bool ReaderBase::takeAcceptableLocked() {
   fdds::SampleInfo info;
   while (reader_->take_next_sample(fastSample(), &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data) continue;  // instance state notification (writer gone), not data
-    if (fastSampleFitsBounds()) return true;
+    if (fastSampleFitsBounds()) {
+      // The writer's GUID (prefix + entity id) folded to 64 bits: FNV-1a over its 16 bytes.
+      std::uint64_t id = 1469598103934665603ull;
+      const std::uint8_t* bytes = static_cast<const std::uint8_t*>(info.publication_handle.value);
+      for (std::size_t i = 0; i < 16; ++i) id = (id ^ bytes[i]) * 1099511628211ull;
+      pending_writer_ = id;
+      return true;
+    }
     samples_rejected_.fetch_add(1, std::memory_order_relaxed);
   }
   return false;
 }
 
-bool ReaderBase::take(void* message) {
+bool ReaderBase::take(void* message, std::uint64_t* writer) {
   std::lock_guard lock(take_mutex_);
   if (!has_pending_ && !takeAcceptableLocked()) return false;
   has_pending_ = false;
+  if (writer) *writer = pending_writer_;
   convertFastSample(message);
   samples_taken_.fetch_add(1, std::memory_order_relaxed);
   return true;
