@@ -78,6 +78,7 @@ Data::Data(const Model& model) {
   articulated_u.assign(n, Vector6d::Zero());
   velocity_product.resize(n);
   articulated_d = Eigen::VectorXd::Zero(ni);
+  articulated_inverse_d = Eigen::VectorXd::Zero(ni);
   articulated_small_u = Eigen::VectorXd::Zero(ni);
   body_jacobian_columns.resize(n * n);
   regressor_motion.resize(n);

@@ -42,6 +42,7 @@ struct Data {
   std::vector<Vector6d> articulated_u;              // U_i = I^A_i S_i
   std::vector<Motion> velocity_product;             // c_i = v_i x S_i qd_i
   Eigen::VectorXd articulated_d;                    // D_i = S_i^T U_i
+  Eigen::VectorXd articulated_inverse_d;            // 1 / D_i (pass 3 multiplies: no division on its chain)
   Eigen::VectorXd articulated_small_u;              // u_i = tau_i - S_i^T p^A_i
 
   // Regressor: body Jacobian columns, jacobian_columns[k * n + j] = S_j expressed in body k.
