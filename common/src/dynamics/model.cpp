@@ -71,8 +71,9 @@ Data::Data(const Model& model) {
   world_translation.assign(n, Eigen::Vector3d::Zero());
   world_motion_subspace.assign(n, Vector6d::Zero());
   world_motion_subspace_dot.assign(n, Vector6d::Zero());
-  world_composite_inertia.assign(n, Matrix6d::Zero());
-  world_composite_coriolis.assign(n, Matrix6d::Zero());
+  world_composite_inertia.resize(n);
+  world_composite_coriolis.assign(n, Eigen::Matrix3d::Zero());
+  world_composite_coriolis_force.assign(n, Eigen::Vector3d::Zero());
   articulated_inertia.assign(n, Matrix6d::Zero());
   articulated_bias.assign(n, Vector6d::Zero());
   articulated_u.assign(n, Vector6d::Zero());

@@ -33,8 +33,10 @@ struct Data {
   std::vector<Eigen::Vector3d> world_translation;   // body origin in base coordinates
   std::vector<Vector6d> world_motion_subspace;      // S_i in base coordinates
   std::vector<Vector6d> world_motion_subspace_dot;  // dS_i/dt = v_i x S_i
-  std::vector<Matrix6d> world_composite_inertia;    // I^C_i (base coordinates, about base origin)
-  std::vector<Matrix6d> world_composite_coriolis;   // B^C_i (Echeandia & Wensing 2021)
+  std::vector<RigidBodyInertia> world_composite_inertia;  // I^C_i (base coordinates, about base origin)
+  // B^C_i (Echeandia & Wensing 2021) in base coordinates is [[B_i, 0], [-[F_i]x, 0]] (coriolis.cpp):
+  std::vector<Eigen::Matrix3d> world_composite_coriolis;   // B_i
+  std::vector<Eigen::Vector3d> world_composite_coriolis_force;  // F_i
 
   // Articulated-body algorithm.
   std::vector<Matrix6d> articulated_inertia;
