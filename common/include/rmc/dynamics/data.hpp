@@ -17,20 +17,26 @@ struct Data {
   explicit Data(const Model& model);
 
   // Per body, refreshed by every algorithm that takes q.
+  Eigen::VectorXd joint_angle, joint_sin, joint_cos;   // sign_i q_i and its sin, cos (revolute joints)
   std::vector<SpatialTransform> parent_transform;   // X_{lambda(i) -> i}(q)
   std::vector<Motion> velocity;                     // v_i, body coordinates
   std::vector<Motion> acceleration;                 // a_i (includes -gravity as base acceleration)
   std::vector<Motion> reference_velocity;           // v_r,i of the Slotine-Li recursion
   std::vector<Force> force;                         // f_i, net force transmitted by joint i
-  std::vector<RigidBodyInertia> composite_inertia;  // CRBA
+  std::vector<RigidBodyInertia> composite_inertia;  // CRBA: sum of the children's composite inertias (see crba.cpp)
+  // CRBA: column j holds F_j = I^C_j S_j, expressed in the frame of the body the backward pass has reached;
+  // row-major, so that one transform is applied to a whole subtree's columns in one vectorisable loop.
+  Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> composite_force_columns;
 
   // World (base) frame quantities: forward kinematics and the Coriolis-matrix recursion.
   std::vector<Eigen::Matrix3d> world_rotation;      // body orientation in base coordinates
   std::vector<Eigen::Vector3d> world_translation;   // body origin in base coordinates
   std::vector<Vector6d> world_motion_subspace;      // S_i in base coordinates
   std::vector<Vector6d> world_motion_subspace_dot;  // dS_i/dt = v_i x S_i
-  std::vector<Matrix6d> world_composite_inertia;    // I^C_i (base coordinates, about base origin)
-  std::vector<Matrix6d> world_composite_coriolis;   // B^C_i (Echeandia & Wensing 2021)
+  std::vector<RigidBodyInertia> world_composite_inertia;  // I^C_i (base coordinates, about base origin)
+  // B^C_i (Echeandia & Wensing 2021) in base coordinates is [[B_i, 0], [-[F_i]x, 0]] (coriolis.cpp):
+  std::vector<Eigen::Matrix3d> world_composite_coriolis;   // B_i
+  std::vector<Eigen::Vector3d> world_composite_coriolis_force;  // F_i
 
   // Articulated-body algorithm.
   std::vector<Matrix6d> articulated_inertia;
@@ -38,6 +44,7 @@ struct Data {
   std::vector<Vector6d> articulated_u;              // U_i = I^A_i S_i
   std::vector<Motion> velocity_product;             // c_i = v_i x S_i qd_i
   Eigen::VectorXd articulated_d;                    // D_i = S_i^T U_i
+  Eigen::VectorXd articulated_inverse_d;            // 1 / D_i (pass 3 multiplies: no division on its chain)
   Eigen::VectorXd articulated_small_u;              // u_i = tau_i - S_i^T p^A_i
 
   // Regressor: body Jacobian columns, jacobian_columns[k * n + j] = S_j expressed in body k.
