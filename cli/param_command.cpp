@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "commands.hpp"
 #include "operator_transport.hpp"
@@ -83,9 +84,19 @@ class ParameterClient {
         }
         if (!o_.service.empty() ? name == o_.service : isLiveRole(s.role)) services_[name] = s.role;
       }
+      // Every answer needs the controller (a service whose status has not arrived yet would miss the request:
+      // it is volatile), so a controller must be among them unless --service names another one.
       const std::size_t n = services_.size();
-      if (n > 0 && Clock::now() > settle && requests_->matched() >= static_cast<int>(n) &&
-          replies_->matched() >= static_cast<int>(n))
+      bool controller = !o_.service.empty();
+      for (const auto& [name, role] : services_) controller |= role == tr::role::kController;
+      // ... and nothing new for 300 ms (statuses and matches of the other services arrive one by one).
+      const auto seen = std::make_tuple(n, requests_->matched(), replies_->matched());
+      if (seen != last_seen_) {
+        last_seen_ = seen;
+        last_change_ = Clock::now();
+      }
+      if (n > 0 && controller && Clock::now() > settle && Clock::now() - last_change_ > std::chrono::milliseconds(300) &&
+          requests_->matched() >= static_cast<int>(n) && replies_->matched() >= static_cast<int>(n))
         return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -178,6 +189,8 @@ class ParameterClient {
   std::unique_ptr<tr::Subscriber<tr::TopicId::kStatus>> status_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> states_;
   std::map<std::string, std::uint8_t> services_;
+  std::tuple<std::size_t, int, int> last_seen_{0, -1, -1};
+  Clock::time_point last_change_ = Clock::now();
   bool missing_ = false;
 };
 

@@ -23,6 +23,7 @@ void LiveParameterEndpoint::poll() {
       it->second = request.request_id;
     }
     handle(request);
+    flush();
   }
   std::uint64_t tag = 0;
   std::int64_t step = -1;
@@ -41,11 +42,12 @@ void LiveParameterEndpoint::poll() {
       pending_.erase(it);
     }
   }
+  flush();
 }
 
 void LiveParameterEndpoint::reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step,
                                   const std::string& key, const std::string& value, const std::string& detail) {
-  tr::ParameterReply r;
+  tr::ParameterReply& r = outbox_.emplace_back();
   r.robot.assign(kit_.setup().robot);
   r.service.assign(kit_.setup().instance);
   r.issuer = request.issuer;
@@ -57,7 +59,14 @@ void LiveParameterEndpoint::reply(const tr::ParameterRequest& request, std::uint
   r.key.assignTruncated(key);
   r.value.assignTruncated(value);
   r.detail.assignTruncated(detail);
-  if (replies_.write(r)) kit_.status().countPublished();
+}
+
+void LiveParameterEndpoint::flush() {
+  // Written with no lock held: a vendor's receive thread may be waiting for the kit's mutex in a data callback,
+  // and a reliable write must never wait on that thread while we hold the mutex.
+  for (const tr::ParameterReply& r : outbox_)
+    if (replies_.write(r)) kit_.status().countPublished();
+  outbox_.clear();
 }
 
 void LiveParameterEndpoint::list(const tr::ParameterRequest& request) {

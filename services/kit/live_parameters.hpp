@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "kit.hpp"
 #include "rmc/core/live_parameters.hpp"
@@ -50,6 +51,7 @@ class LiveParameterEndpoint {
   void reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step, const std::string& key,
              const std::string& value, const std::string& detail);
   void list(const tr::ParameterRequest& request);
+  void flush();   // writes the queued replies (no lock held)
   std::string schedule(const tr::ParameterRequest& request, const rmc::control::SchemeDefinition& scheme,
                        rmc::control::ParameterValues gains, std::shared_ptr<const rmc::dynamics::Model> model,
                        const std::string& key, const std::string& value, const std::string& what);
@@ -65,6 +67,7 @@ class LiveParameterEndpoint {
   std::map<std::uint64_t, Pending> pending_;
   std::uint64_t next_tag_ = 1;
   std::map<std::string, std::uint32_t> seen_;            // issuer -> last request id (a repeat is ignored)
+  std::vector<tr::ParameterReply> outbox_;               // replies of this poll, written by flush()
 };
 
 }  // namespace rmc::services

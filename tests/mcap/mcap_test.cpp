@@ -179,7 +179,7 @@ TEST(Mcap, RmcSchemasFollowTheIdlFieldLists) {
   const auto* js = rmc::ros2::findSchemaByDdsType("sensor_msgs::msg::dds_::JointState_");
   ASSERT_NE(js, nullptr);
   EXPECT_NE(js->text.find("MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"), std::string::npos);
-  EXPECT_EQ(rmc::ros2::knownSchemas().size(), 12u);
+  EXPECT_EQ(rmc::ros2::knownSchemas().size(), 14u);   // 11 rmc topics (parameter_request/reply too) + 3 ROS 2
 }
 
 }  // namespace

@@ -325,6 +325,8 @@ TEST(CycloneDdsBackend, EveryTypeRoundTripsBitExactlyBetweenTwoParticipants) {
   roundTripEveryField<TopicId::kSafetyEvent>(*writer_side, *reader_side);
   roundTripEveryField<TopicId::kSafetyRequest>(*writer_side, *reader_side);
   roundTripEveryField<TopicId::kDiagnostics>(*writer_side, *reader_side);
+  roundTripEveryField<TopicId::kParameterRequest>(*writer_side, *reader_side);
+  roundTripEveryField<TopicId::kParameterReply>(*writer_side, *reader_side);
 }
 
 // The echo helper process of the next test (runs until killed, 30 s at most).
