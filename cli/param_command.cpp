@@ -83,12 +83,25 @@ class ParameterClient {
           continue;
         }
         if (!o_.service.empty() ? name == o_.service : isLiveRole(s.role)) services_[name] = s.role;
+        // "running <scheme>, ...": a scheme with an estimation law has an estimator beside it.
+        const std::string detail = s.detail.str();
+        if (s.role == tr::role::kController && detail.rfind("running ", 0) == 0) {
+          const std::string id = detail.substr(8, detail.find_first_of(", ", 8) - 8);
+          const rmc::control::SchemeDefinition* scheme = rmc::control::findScheme(id);
+          if (scheme && scheme->make_estimation_law) estimator_expected_ = true;
+        }
       }
-      // Every answer needs the controller (a service whose status has not arrived yet would miss the request:
-      // it is volatile), so a controller must be among them unless --service names another one.
+      // A service whose status has not arrived yet would miss the request (it is volatile): wait for the bridge
+      // and a controller, and for an estimator when the controller runs a scheme with an estimation law (DDS
+      // Security's handshakes make them appear seconds apart), unless --service names one.
       const std::size_t n = services_.size();
-      bool controller = !o_.service.empty();
-      for (const auto& [name, role] : services_) controller |= role == tr::role::kController;
+      bool controller = !o_.service.empty(), bridge = !o_.service.empty(), estimator = !o_.service.empty();
+      for (const auto& [name, role] : services_) {
+        controller |= role == tr::role::kController;
+        bridge |= role == tr::role::kBridge;
+        estimator |= role == tr::role::kEstimator;
+      }
+      controller = controller && bridge && (estimator || !estimator_expected_);
       // ... and nothing new for 300 ms (statuses and matches of the other services arrive one by one).
       const auto seen = std::make_tuple(n, requests_->matched(), replies_->matched());
       if (seen != last_seen_) {
@@ -190,6 +203,7 @@ class ParameterClient {
   std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> states_;
   std::map<std::string, std::uint8_t> services_;
   std::tuple<std::size_t, int, int> last_seen_{0, -1, -1};
+  bool estimator_expected_ = false;
   Clock::time_point last_change_ = Clock::now();
   bool missing_ = false;
 };
