@@ -51,7 +51,8 @@ struct ParamOptions {
 };
 
 bool isLiveRole(std::uint8_t role) {
-  return role == tr::role::kController || role == tr::role::kEstimator || role == tr::role::kBridge;
+  return role == tr::role::kController || role == tr::role::kEstimator || role == tr::role::kBridge ||
+         role == tr::role::kTrajectory;
 }
 
 class ParameterClient {
@@ -95,13 +96,15 @@ class ParameterClient {
       // and a controller, and for an estimator when the controller runs a scheme with an estimation law (DDS
       // Security's handshakes make them appear seconds apart), unless --service names one.
       const std::size_t n = services_.size();
-      bool controller = !o_.service.empty(), bridge = !o_.service.empty(), estimator = !o_.service.empty();
+      bool controller = !o_.service.empty(), bridge = !o_.service.empty(), estimator = !o_.service.empty(),
+           trajectory = !o_.service.empty();
       for (const auto& [name, role] : services_) {
         controller |= role == tr::role::kController;
         bridge |= role == tr::role::kBridge;
         estimator |= role == tr::role::kEstimator;
+        trajectory |= role == tr::role::kTrajectory;
       }
-      controller = controller && bridge && (estimator || !estimator_expected_);
+      controller = controller && bridge && trajectory && (estimator || !estimator_expected_);
       // ... and nothing new for 300 ms (statuses and matches of the other services arrive one by one).
       const auto seen = std::make_tuple(n, requests_->matched(), replies_->matched());
       if (seen != last_seen_) {
@@ -114,7 +117,7 @@ class ParameterClient {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     if (services_.empty())
-      std::cerr << command_ << ": no " << (o_.service.empty() ? "controller, estimator or bridge" : "service " + o_.service)
+      std::cerr << command_ << ": no " << (o_.service.empty() ? "service with live parameters" : "service " + o_.service)
                 << " of robot " << o_.robot << " announces itself on rmc/" << o_.robot << "/status (domain "
                 << options_.domain_id << ", " << options_.backend << ")\n";
     else
@@ -413,7 +416,8 @@ void registerParamCommands(CLI::App& app) {
   param->add_option("ACTION", o->action, "list | get | set")->required()->check(CLI::IsMember({"list", "get", "set"}));
   param->add_option("KEY", o->key,
                     "get: KEY (controller.<gain>, controller.scheme, safety.collision.threshold, "
-                    "safety.max_tracking_error, payload); set: KEY=VALUE");
+                    "safety.max_tracking_error, trajectory.max_velocity, trajectory.max_acceleration, payload); "
+                    "set: KEY=VALUE");
   param->add_option("--delay", o->delay_s, "set: take effect this long after the newest joint_state [s] (default 0.05)");
   addCommon(*param, *o);
   param->callback([o] {

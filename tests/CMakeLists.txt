@@ -318,6 +318,14 @@ foreach(case switch payload)
   endforeach()
 endforeach()
 
+# The same with DDS Security (Cyclone DDS; secured Fast DDS 2.9 start-ups stall now and then: README "Security").
+add_test(NAME cli.live.switch.secured.cyclonedds
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/live_operation_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR}
+                 cyclonedds 88 switch ${CMAKE_CURRENT_BINARY_DIR}/live/switch_secured ${CMAKE_CURRENT_BINARY_DIR}/security/keystore)
+set_tests_properties(cli.live.switch.secured.cyclonedds PROPERTIES LABELS "cli;dds;multiprocess;realtime;live;security"
+                     TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40"
+                     FIXTURES_REQUIRED "dds_shm;security_keystore")
+
 # Goals with feedback (issue 14 part 4): rmc goal --wait -> SUCCEEDED / ABORTED (preempted, protective stop);
 # domains 86-87.
 set(_goal_domain 86)

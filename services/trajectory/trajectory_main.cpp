@@ -12,6 +12,7 @@
 // The logic is rmc::core::TrajectoryCore (services/core/): goals refused with the reason, the start at ACTIVE,
 // the hold after a protective stop or a bridge restart. Fed from the data callbacks.
 #include "../kit/kit.hpp"
+#include "trajectory_parameters.hpp"
 #include "rmc/core/trajectory_core.hpp"
 
 namespace rmc::services {
@@ -27,6 +28,7 @@ class TrajectoryService {
     expected_readers_ = 1 + (setup.scenario.scheme->make_estimation_law ? 1 : 0) + (setup.with_recorder ? 1 : 0);
     state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
     goal_sub_ = kit_.subscribe<tr::TopicId::kGoal>(setup.qos[tr::TopicId::kGoal], [this] { onGoals(); });
+    parameters_ = std::make_unique<TrajectoryParameters>(kit_, core_);
   }
 
   int run() {
@@ -89,6 +91,7 @@ class TrajectoryService {
   }
 
   bool housekeeping(std::int64_t now) {
+    parameters_->poll();
     {
       const std::lock_guard lock(kit_.mutex());
       state_sub_->watchdogExpired(now);
@@ -107,6 +110,7 @@ class TrajectoryService {
   tr::Publisher<tr::TopicId::kSetpoint> setpoint_pub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kJointState>> state_sub_;
   std::unique_ptr<tr::Subscriber<tr::TopicId::kGoal>> goal_sub_;
+  std::unique_ptr<TrajectoryParameters> parameters_;
   tr::JointState state_in_;
   tr::Goal goal_;
   std::array<tr::Setpoint, 2> out_{};

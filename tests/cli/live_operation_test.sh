@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Operating a running robot (issue 14), four services in separate processes over DDS, real time:
-#   live_operation_test.sh RMC SOURCE_DIR VENDOR DOMAIN CASE WORKDIR
+#   live_operation_test.sh RMC SOURCE_DIR VENDOR DOMAIN CASE WORKDIR [KEYSTORE]
+# With KEYSTORE every participant runs DDS Security (the operator as /rmc/cli: parameter_request is its to write).
 # switch: panda pick and place with an unknown 2 kg payload under adaptive_slotine_li; `rmc switch pd_gravity`,
 #   then `rmc switch computed_torque`: each exits 0 once in effect, `rmc param get controller.scheme` prints the
 #   running scheme; the bridge stays ACTIVE and no step after the first 50 ACTIVE ones changes a torque by more
@@ -12,11 +13,13 @@
 # Bounds hold on a busy 2-core machine: the switches are judged on the run record's steps (the sim driver
 # integrates per step whatever the wall clock does), and the CLI waits up to 20 s for each answer.
 set -u
-rmc=$1 src=$2 vendor=$3 domain=$4 case=$5 work=$6
+rmc=$1 src=$2 vendor=$3 domain=$4 case=$5 work=$6 keystore=${7:-}
+security=()
+[ -n "$keystore" ] && security=(--security --keystore "$keystore")
 rm -rf "$work"
 mkdir -p "$work"
 fail() { echo "FAILED: $*" >&2; tail -30 "$work/launch.log" >&2; exit 1; }
-ops=(--loopback --dds "$vendor" --domain "$domain" --wait 20)
+ops=(--loopback --dds "$vendor" --domain "$domain" --wait 20 "${security[@]}")
 # `rmc param get KEY`, asked again when no answer came (a new participant's discovery beside a SCHED_FIFO loop on
 # a busy machine can take seconds: the value is what is tested, not how fast a fresh CLI finds the services).
 get() { local v=""; for _ in 1 2 3; do v=$("$rmc" param get "$1" "${ops[@]}" 2>/dev/null | tail -1); [ -n "$v" ] && break; done; echo "$v"; }
@@ -46,7 +49,7 @@ EOF2
   sets=()
 fi
 
-"$rmc" launch "$scenario" "${sets[@]}" --realtime --loopback --dds "$vendor" --domain "$domain" \
+"$rmc" launch "$scenario" "${sets[@]}" --realtime --loopback --dds "$vendor" --domain "$domain" "${security[@]}" \
   --out "$work/run.csv" >"$work/launch.out" 2>"$work/launch.log" &
 launch=$!
 trap 'kill $launch 2>/dev/null; wait $launch 2>/dev/null' EXIT

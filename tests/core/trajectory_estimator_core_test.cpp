@@ -242,3 +242,44 @@ TEST_F(Estimator, ANewBridgeSessionRestartsTheEstimate) {
 }
 
 }  // namespace
+
+namespace {
+
+// Live trajectory limits (issue 14): checked against the URDF, and goals accepted afterwards respect them.
+TEST_F(Trajectory, LiveLimitsAreCheckedAndLaterGoalsRespectThem) {
+  TrajectoryCore core(trajectoryConfig(s));
+  Eigen::VectorXd too_fast = core.limits().velocity;
+  too_fast[3] *= 2.0;
+  const std::string error = core.setLimits(&too_fast, nullptr);
+  EXPECT_NE(error.find("trajectory.max_velocity[3] (joint panda_joint4)"), std::string::npos) << error;
+  EXPECT_NE(error.find("(the URDF limit)"), std::string::npos) << error;
+  Eigen::VectorXd bad = core.limits().acceleration;
+  bad[0] = -1.0;
+  EXPECT_FALSE(core.setLimits(nullptr, &bad).empty());
+  Eigen::VectorXd slow = Eigen::VectorXd::Constant(7, 0.1);
+  ASSERT_EQ(core.setLimits(&slow, nullptr), "");
+  EXPECT_EQ(core.limits().velocity[0], 0.1);
+
+  core.onJointState(jointState(7, 0, s.initial_q, tr::supervisor::kActive), 1, 0);
+  core.takeSetpoints(out);
+  tr::Goal g{};
+  g.robot.assign("panda");
+  g.issuer.assign("test");
+  g.goal_id = 5;
+  g.kind = tr::goal_kind::kQuintic;
+  g.duration = 0.5;   // 0.3 rad in 0.5 s needs 1.1 rad/s: stretched to the new 0.1 rad/s
+  Eigen::VectorXd target = s.initial_q;
+  target[0] += 0.3;
+  g.target.assign(target);
+  ASSERT_TRUE(core.onGoal(g, 0).accepted());
+  double fastest = 0.0;
+  for (std::int64_t k = 1; k < 6000; ++k) {
+    core.onJointState(jointState(7, k, s.initial_q, tr::supervisor::kActive), 1, k * kMs);
+    const std::size_t n = core.takeSetpoints(out);
+    for (std::size_t j = 0; j < n; ++j) fastest = std::max(fastest, std::abs(out[j].qd_d[0]));
+  }
+  EXPECT_GT(fastest, 0.05);
+  EXPECT_LE(fastest, 0.1 + 1e-9) << "the goal respects the live velocity limit";
+}
+
+}  // namespace

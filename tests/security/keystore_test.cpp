@@ -223,7 +223,8 @@ TEST(Keystore, PermissionsGrantExactlyTheRulesOfEachService) {
                   topics({"torque_command", "estimate", "safety_request", "status", "parameter_request"})}},
       {"controller", {topics({"torque_command", "diagnostics", "status", "parameter_reply"}),
                       topics({"joint_state", "setpoint", "estimate", "status", "parameter_request"})}},
-      {"trajectory", {topics({"setpoint", "status"}), topics({"joint_state", "goal", "status"})}},
+      {"trajectory", {topics({"setpoint", "status", "parameter_reply"}),
+                      topics({"joint_state", "goal", "status", "parameter_request"})}},
       {"estimator", {topics({"estimate", "status", "parameter_reply"}),
                      topics({"joint_state", "setpoint", "status", "parameter_request"})}},
       {"recorder", {topics({"status"}), topics({"joint_state", "setpoint", "estimate", "torque_command", "diagnostics", "status"})}},
@@ -258,7 +259,7 @@ TEST(Keystore, OnlyTheOwnerOfEachTopicMayPublishIt) {
   EXPECT_EQ(publishers["rmc/*/safety_request"], S{"cli"});
   EXPECT_EQ(publishers["rmc/*/status"], (S{"bridge", "controller", "trajectory", "estimator", "recorder"}));
   EXPECT_EQ(publishers["rmc/*/parameter_request"], S{"cli"});
-  EXPECT_EQ(publishers["rmc/*/parameter_reply"], (S{"bridge", "controller", "estimator"}));
+  EXPECT_EQ(publishers["rmc/*/parameter_reply"], (S{"bridge", "controller", "estimator", "trajectory"}));
   EXPECT_EQ(publishers.size(), 11u);
 }
 
@@ -296,7 +297,7 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
   const std::map<std::string, std::pair<Topics, Topics>> code = {
       {"bridge", scan({"services/bridge/bridge_main.cpp", "services/bridge/bridge_parameters.hpp"})},
       {"controller", scan({"services/controller/controller_main.cpp", "services/kit/live_parameters.hpp"})},
-      {"trajectory", scan({"services/trajectory/trajectory_main.cpp"})},
+      {"trajectory", scan({"services/trajectory/trajectory_main.cpp", "services/trajectory/trajectory_parameters.hpp"})},
       {"estimator", scan({"services/estimator/estimator_main.cpp", "services/kit/live_parameters.hpp"})},
       {"recorder", scan({"services/recorder/recorder.hpp"})},
       {"cli", scan({"cli/goal_command.cpp", "cli/param_command.cpp"})},

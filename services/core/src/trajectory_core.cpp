@@ -193,4 +193,31 @@ InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t /*now_ns*/
   return InputResult::accept();
 }
 
+std::string TrajectoryCore::setLimits(const Eigen::VectorXd* velocity, const Eigen::VectorXd* acceleration) {
+  const rmc::dynamics::Model& model = *config_.model;
+  auto check = [&](const Eigen::VectorXd& v, const char* key, bool is_velocity) -> std::string {
+    if (v.size() != n_) return std::string(key) + ": expected " + std::to_string(n_) + " values, got " + std::to_string(v.size());
+    for (int i = 0; i < n_; ++i) {
+      const double urdf = model.limits[static_cast<std::size_t>(i)].velocity;
+      const bool bad = !std::isfinite(v[i]) || v[i] < 0.0 || (is_velocity && urdf > 0.0 && v[i] > urdf);
+      if (bad) {
+        char text[256];
+        std::snprintf(text, sizeof text, "%s[%d] (joint %s): %g is out of range, expected %s", key, i,
+                      model.joint_names[static_cast<std::size_t>(i)].c_str(), v[i],
+                      is_velocity && urdf > 0.0 ? ("in [0, " + std::to_string(urdf) + "] rad/s (the URDF limit)").c_str()
+                                                : "a finite number >= 0");
+        return text;
+      }
+    }
+    return {};
+  };
+  if (velocity)
+    if (std::string e = check(*velocity, "trajectory.max_velocity", true); !e.empty()) return e;
+  if (acceleration)
+    if (std::string e = check(*acceleration, "trajectory.max_acceleration", false); !e.empty()) return e;
+  if (velocity) config_.limits.velocity = *velocity;
+  if (acceleration) config_.limits.acceleration = *acceleration;
+  return {};
+}
+
 }  // namespace rmc::core

@@ -56,6 +56,12 @@ class TrajectoryCore {
   std::int64_t lastStep() const { return last_step_; }
   std::uint32_t goalId() const { return goal_id_; }
 
+  // Live limits (`rmc param set trajectory.max_velocity=...`): the limits goals accepted from now on respect
+  // (the running goal keeps its timing). Each is n finite values >= 0 (velocity: at most the URDF's limit; 0 for
+  // a joint without one: unlimited), or null to keep; "" or the error naming the key, the joint and the range.
+  const rmc::sim::TrajectoryLimits& limits() const { return config_.limits; }
+  std::string setLimits(const Eigen::VectorXd* velocity, const Eigen::VectorXd* acceleration);
+
  private:
   void holdMeasured(const char* why);
   void produce(std::int64_t step, double t);
