@@ -34,6 +34,8 @@ const KnownType kKnownTypes[] = {
     {"rmc::msg::SafetyEvent", &rmc_msg_SafetyEvent_desc},
     {"rmc::msg::SafetyRequest", &rmc_msg_SafetyRequest_desc},
     {"rmc::msg::Diagnostics", &rmc_msg_Diagnostics_desc},
+    {"rmc::msg::ParameterRequest", &rmc_msg_ParameterRequest_desc},
+    {"rmc::msg::ParameterReply", &rmc_msg_ParameterReply_desc},
     {"sensor_msgs::msg::dds_::JointState_", &sensor_msgs_msg_dds__JointState__desc},
     {"diagnostic_msgs::msg::dds_::DiagnosticArray_", &diagnostic_msgs_msg_dds__DiagnosticArray__desc},
     {"trajectory_msgs::msg::dds_::JointTrajectory_", &trajectory_msgs_msg_dds__JointTrajectory__desc},
