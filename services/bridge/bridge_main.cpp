@@ -375,6 +375,7 @@ class BridgeService {
         kit_.status().setLastStep(last_step_);
       }
       kit_.status().publish();
+      kit_.drainMissed();
       const std::int64_t now = tr::monotonicNs();
       if (step != last_progress_step) {
         last_progress_step = step;
@@ -479,6 +480,7 @@ class BridgeService {
         kit_.status().setWatchdogTrips(static_cast<std::uint32_t>(missed_cycles_));
       }
       kit_.status().publish();
+      kit_.drainMissed();
     }
     return 0;
   }
@@ -651,7 +653,7 @@ class BridgeService {
   tr::SafetyEvent event_;
   std::string last_event_detail_;
   std::vector<std::int64_t> latency_ns_;
-  std::condition_variable lockstep_changed_;
+  std::condition_variable_any lockstep_changed_;   // waits on the kit's timed mutex
   bool running_ = false, lockstep_done_ = false;   // kit mutex
   int lockstep_failed_ = 0;
   std::int64_t cycle_ = -1, published_ns_ = 0;

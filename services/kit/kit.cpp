@@ -47,10 +47,20 @@ bool ServiceKit::waitUntil(const std::function<bool()>& ready, const char* what)
   return false;
 }
 
+void ServiceKit::drainMissed() {
+  if (!missed_.exchange(false, std::memory_order_acq_rel)) return;
+  for (const auto& handler : handlers_) {
+    if (!handler->missed.exchange(false, std::memory_order_acq_rel)) continue;
+    const std::lock_guard lock(mutex_);
+    handler->run();
+  }
+}
+
 void ServiceKit::run(std::chrono::milliseconds tick, const std::function<bool(std::int64_t)>& housekeeping) {
   std::int64_t next = tr::monotonicNs();
   const std::int64_t tick_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(tick).count();
   while (!stopRequested()) {
+    drainMissed();
     if (!housekeeping(tr::monotonicNs())) break;
     next += tick_ns;
     const std::int64_t now = tr::monotonicNs();

@@ -18,6 +18,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "../common/service.hpp"
 #include "rate_limited_log.hpp"
@@ -34,21 +35,37 @@ class ServiceKit {
   tr::Participant& participant() { return *participant_; }
   StatusReporter& status() { return *status_; }
   StatusBoard& board() { return *board_; }
-  std::mutex& mutex() { return mutex_; }
+  std::timed_mutex& mutex() { return mutex_; }
   bool lockstep() const { return setup_.mode == tr::Mode::kLockstep; }
 
   // A subscriber whose data callback runs `on_data` under mutex() on the vendor's thread. `on_data` takes the
   // samples itself (subscriber.take in a loop).
+  //
+  // Fast DDS 2.9 calls a data callback with the reader's own mutex held, and take() from another thread needs that
+  // mutex: a thread holding mutex() while it takes from a reader (the start-up pass of the services' run()) and a
+  // callback waiting for mutex() deadlocked each other (seen: the controller hung at start, no command ever, on a
+  // busy machine). So a callback waits for mutex() at most 2 ms; then it leaves the samples in the reader, marks
+  // its handler, and drainMissed() (every housekeeping tick, and the bridge's loop) runs the handler.
   template <tr::TopicId kTopic>
   std::unique_ptr<tr::Subscriber<kTopic>> subscribe(const tr::QosProfile& qos, std::function<void()> on_data) {
-    auto holder = std::make_shared<std::function<void()>>(std::move(on_data));
+    auto holder = std::make_shared<Handler>();
+    holder->run = std::move(on_data);
+    handlers_.push_back(holder);
     auto callback = [this, holder](const tr::Event& e) {
       if (e.kind != tr::EventKind::kDataAvailable || !ready_.load(std::memory_order_acquire)) return;
-      const std::lock_guard lock(mutex_);
-      (*holder)();
+      std::unique_lock lock(mutex_, std::defer_lock);
+      if (!lock.try_lock_for(std::chrono::milliseconds(2))) {
+        holder->missed.store(true, std::memory_order_release);
+        missed_.store(true, std::memory_order_release);
+        return;
+      }
+      (*holder).run();
     };
     return std::make_unique<tr::Subscriber<kTopic>>(*participant_, setup_.robot, qos, callback);
   }
+  // Runs the handlers whose callback gave up waiting for mutex() (see subscribe); takes mutex() itself. Cheap when
+  // nothing was missed (one atomic load).
+  void drainMissed();
   // Callbacks run only after this (the service's members are constructed); before, samples wait in the readers.
   void enableCallbacks() { ready_.store(true, std::memory_order_release); }
 
@@ -73,8 +90,14 @@ class ServiceKit {
   std::unique_ptr<tr::Participant> participant_;
   std::unique_ptr<StatusReporter> status_;
   std::unique_ptr<StatusBoard> board_;
-  std::mutex mutex_;
+  struct Handler {
+    std::function<void()> run;
+    std::atomic<bool> missed{false};
+  };
+  std::timed_mutex mutex_;
   std::atomic<bool> ready_{false};
+  std::vector<std::shared_ptr<Handler>> handlers_;
+  std::atomic<bool> missed_{false};
   RateLimitedLog rejected_log_, second_writer_log_;
   std::uint64_t status_version_ = ~0ull;
 };
