@@ -44,8 +44,10 @@ class ServiceKit {
   // Fast DDS 2.9 calls a data callback with the reader's own mutex held, and take() from another thread needs that
   // mutex: a thread holding mutex() while it takes from a reader (the start-up pass of the services' run()) and a
   // callback waiting for mutex() deadlocked each other (seen: the controller hung at start, no command ever, on a
-  // busy machine). So a callback waits for mutex() at most 2 ms; then it leaves the samples in the reader, marks
-  // its handler, and drainMissed() (every housekeeping tick, and the bridge's loop) runs the handler.
+  // busy machine). So a callback waits for mutex() at most 100 ms (far beyond any holder's normal hold: a callback
+  // behaves as with a plain lock, e.g. while the bridge's loop is in a write that blocks after a peer's kill -9);
+  // then it leaves the samples in the reader, marks its handler, and drainMissed() (every housekeeping tick, and
+  // the bridge's loop) runs the handler once the holder is done.
   template <tr::TopicId kTopic>
   std::unique_ptr<tr::Subscriber<kTopic>> subscribe(const tr::QosProfile& qos, std::function<void()> on_data) {
     auto holder = std::make_shared<Handler>();
@@ -54,7 +56,7 @@ class ServiceKit {
     auto callback = [this, holder](const tr::Event& e) {
       if (e.kind != tr::EventKind::kDataAvailable || !ready_.load(std::memory_order_acquire)) return;
       std::unique_lock lock(mutex_, std::defer_lock);
-      if (!lock.try_lock_for(std::chrono::milliseconds(2))) {
+      if (!lock.try_lock_for(std::chrono::milliseconds(100))) {
         holder->missed.store(true, std::memory_order_release);
         missed_.store(true, std::memory_order_release);
         return;
