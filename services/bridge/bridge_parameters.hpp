@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "../kit/kit.hpp"
+#include "../kit/parameter_channel.hpp"
 #include "rmc/bridge/bridge_core.hpp"
 #include "rmc/core/live_parameters.hpp"
 #include "rmc/dynamics/inertial_parameters.hpp"
@@ -29,8 +30,7 @@ class BridgeParameters {
         core_(core),
         model_(model),
         last_step_(last_step),
-        requests_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterRequest]),
-        replies_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterReply]) {}
+        channel_(kit) {}
   ~BridgeParameters() { stop(); }
 
   void start() {
@@ -51,33 +51,15 @@ class BridgeParameters {
  private:
   void poll() {
     tr::ParameterRequest r;
-    while (requests_.take(r)) {
-      if (!(r.robot == kit_.setup().robot)) continue;
-      if (!r.service.view().empty() && !(r.service == kit_.setup().instance)) continue;
-      auto [it, inserted] = seen_.try_emplace(r.issuer.str(), r.request_id);
-      if (!inserted) {
-        if (r.request_id <= it->second) continue;
-        it->second = r.request_id;
-      }
+    while (channel_.take(r)) {
       handle(r);
+      channel_.flush();
     }
   }
 
   void reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step, const std::string& key,
              const std::string& value, const std::string& detail) {
-    tr::ParameterReply m;
-    m.robot.assign(kit_.setup().robot);
-    m.service.assign(kit_.setup().instance);
-    m.issuer = request.issuer;
-    m.request_id = request.request_id;
-    m.stamp_ns = tr::wallClockNs();
-    m.kind = request.kind;
-    m.result = result;
-    m.step = step;
-    m.key.assignTruncated(key);
-    m.value.assignTruncated(value);
-    m.detail.assignTruncated(detail);
-    replies_.write(m);
+    channel_.reply(request, result, step, key, value, detail);
   }
 
   std::string valueOf(const std::string& key) {
@@ -172,9 +154,7 @@ class BridgeParameters {
   rmc::bridge::BridgeCore& core_;
   const rmc::dynamics::Model& model_;
   const std::int64_t& last_step_;
-  tr::Subscriber<tr::TopicId::kParameterRequest> requests_;
-  tr::Publisher<tr::TopicId::kParameterReply> replies_;
-  std::map<std::string, std::uint32_t> seen_;
+  ParameterChannel channel_;
   rmc::core::Payload payload_;
   bool has_payload_ = false;
   std::atomic<bool> stop_{false};

@@ -9,21 +9,13 @@ LiveParameterEndpoint::LiveParameterEndpoint(ServiceKit& kit, const rmc::dynamic
     : kit_(kit),
       base_model_(base_model),
       core_(std::move(core)),
-      requests_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterRequest]),
-      replies_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterReply]) {}
+      channel_(kit) {}
 
 void LiveParameterEndpoint::poll() {
   tr::ParameterRequest request;
-  while (requests_.take(request)) {
-    if (!(request.robot == kit_.setup().robot)) continue;
-    if (!request.service.view().empty() && !(request.service == kit_.setup().instance)) continue;
-    auto [it, inserted] = seen_.try_emplace(request.issuer.str(), request.request_id);
-    if (!inserted) {
-      if (request.request_id <= it->second) continue;   // a repeat
-      it->second = request.request_id;
-    }
+  while (channel_.take(request)) {
     handle(request);
-    flush();
+    channel_.flush();
   }
   std::uint64_t tag = 0;
   std::int64_t step = -1;
@@ -42,31 +34,12 @@ void LiveParameterEndpoint::poll() {
       pending_.erase(it);
     }
   }
-  flush();
+  channel_.flush();
 }
 
 void LiveParameterEndpoint::reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step,
                                   const std::string& key, const std::string& value, const std::string& detail) {
-  tr::ParameterReply& r = outbox_.emplace_back();
-  r.robot.assign(kit_.setup().robot);
-  r.service.assign(kit_.setup().instance);
-  r.issuer = request.issuer;
-  r.request_id = request.request_id;
-  r.stamp_ns = tr::wallClockNs();
-  r.kind = request.kind;
-  r.result = result;
-  r.step = step;
-  r.key.assignTruncated(key);
-  r.value.assignTruncated(value);
-  r.detail.assignTruncated(detail);
-}
-
-void LiveParameterEndpoint::flush() {
-  // Written with no lock held: a vendor's receive thread may be waiting for the kit's mutex in a data callback,
-  // and a reliable write must never wait on that thread while we hold the mutex.
-  for (const tr::ParameterReply& r : outbox_)
-    if (replies_.write(r)) kit_.status().countPublished();
-  outbox_.clear();
+  channel_.reply(request, result, step, key, value, detail);
 }
 
 void LiveParameterEndpoint::list(const tr::ParameterRequest& request) {

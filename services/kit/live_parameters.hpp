@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "kit.hpp"
+#include "parameter_channel.hpp"
 #include "rmc/core/live_parameters.hpp"
 
 namespace rmc::services {
@@ -51,7 +52,6 @@ class LiveParameterEndpoint {
   void reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step, const std::string& key,
              const std::string& value, const std::string& detail);
   void list(const tr::ParameterRequest& request);
-  void flush();   // writes the queued replies (no lock held)
   std::string schedule(const tr::ParameterRequest& request, const rmc::control::SchemeDefinition& scheme,
                        rmc::control::ParameterValues gains, std::shared_ptr<const rmc::dynamics::Model> model,
                        const std::string& key, const std::string& value, const std::string& what);
@@ -59,15 +59,12 @@ class LiveParameterEndpoint {
   ServiceKit& kit_;
   const rmc::dynamics::Model& base_model_;
   Core core_;
-  tr::Subscriber<tr::TopicId::kParameterRequest> requests_;
-  tr::Publisher<tr::TopicId::kParameterReply> replies_;
+  ParameterChannel channel_;
   std::shared_ptr<const rmc::dynamics::Model> model_;   // base or base + payload (null: base)
   bool has_payload_ = false;
   rmc::core::Payload payload_;
   std::map<std::uint64_t, Pending> pending_;
   std::uint64_t next_tag_ = 1;
-  std::map<std::string, std::uint32_t> seen_;            // issuer -> last request id (a repeat is ignored)
-  std::vector<tr::ParameterReply> outbox_;               // replies of this poll, written by flush()
 };
 
 }  // namespace rmc::services

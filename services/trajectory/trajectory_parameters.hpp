@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "../kit/kit.hpp"
+#include "../kit/parameter_channel.hpp"
 #include "rmc/core/live_parameters.hpp"
 #include "rmc/core/trajectory_core.hpp"
 
@@ -22,23 +23,14 @@ class TrajectoryParameters {
   TrajectoryParameters(ServiceKit& kit, rmc::core::TrajectoryCore& core)
       : kit_(kit),
         core_(core),
-        requests_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterRequest]),
-        replies_(kit.participant(), kit.setup().robot, kit.setup().qos[tr::TopicId::kParameterReply]) {}
+        channel_(kit) {}
 
   void poll() {
     tr::ParameterRequest r;
-    while (requests_.take(r)) {
-      if (!(r.robot == kit_.setup().robot)) continue;
-      if (!r.service.view().empty() && !(r.service == kit_.setup().instance)) continue;
-      auto [it, inserted] = seen_.try_emplace(r.issuer.str(), r.request_id);
-      if (!inserted) {
-        if (r.request_id <= it->second) continue;
-        it->second = r.request_id;
-      }
+    while (channel_.take(r)) {
       handle(r);
+      channel_.flush();
     }
-    for (const tr::ParameterReply& m : outbox_) replies_.write(m);
-    outbox_.clear();
   }
 
  private:
@@ -47,18 +39,7 @@ class TrajectoryParameters {
 
   void reply(const tr::ParameterRequest& request, std::uint8_t result, std::int64_t step, const std::string& key,
              const std::string& value, const std::string& detail) {
-    tr::ParameterReply& m = outbox_.emplace_back();
-    m.robot.assign(kit_.setup().robot);
-    m.service.assign(kit_.setup().instance);
-    m.issuer = request.issuer;
-    m.request_id = request.request_id;
-    m.stamp_ns = tr::wallClockNs();
-    m.kind = request.kind;
-    m.result = result;
-    m.step = step;
-    m.key.assignTruncated(key);
-    m.value.assignTruncated(value);
-    m.detail.assignTruncated(detail);
+    channel_.reply(request, result, step, key, value, detail);
   }
 
   static const char* describe(const std::string& key) {
@@ -116,10 +97,7 @@ class TrajectoryParameters {
 
   ServiceKit& kit_;
   rmc::core::TrajectoryCore& core_;
-  tr::Subscriber<tr::TopicId::kParameterRequest> requests_;
-  tr::Publisher<tr::TopicId::kParameterReply> replies_;
-  std::map<std::string, std::uint32_t> seen_;
-  std::vector<tr::ParameterReply> outbox_;
+  ParameterChannel channel_;
 };
 
 }  // namespace rmc::services

@@ -295,10 +295,10 @@ TEST(Keystore, PermissionsCoverWhatTheCodeUses) {
     return used;
   };
   const std::map<std::string, std::pair<Topics, Topics>> code = {
-      {"bridge", scan({"services/bridge/bridge_main.cpp", "services/bridge/bridge_parameters.hpp"})},
-      {"controller", scan({"services/controller/controller_main.cpp", "services/kit/live_parameters.hpp"})},
-      {"trajectory", scan({"services/trajectory/trajectory_main.cpp", "services/trajectory/trajectory_parameters.hpp"})},
-      {"estimator", scan({"services/estimator/estimator_main.cpp", "services/kit/live_parameters.hpp"})},
+      {"bridge", scan({"services/bridge/bridge_main.cpp", "services/kit/parameter_channel.hpp"})},
+      {"controller", scan({"services/controller/controller_main.cpp", "services/kit/parameter_channel.hpp"})},
+      {"trajectory", scan({"services/trajectory/trajectory_main.cpp", "services/kit/parameter_channel.hpp"})},
+      {"estimator", scan({"services/estimator/estimator_main.cpp", "services/kit/parameter_channel.hpp"})},
       {"recorder", scan({"services/recorder/recorder.hpp"})},
       {"cli", scan({"cli/goal_command.cpp", "cli/param_command.cpp"})},
   };
