@@ -211,6 +211,18 @@ class ParameterClient {
   bool missing_ = false;
 };
 
+// The client, once the services that answer were found: 0; 2 when the participant cannot be made (bad flags,
+// keystore), 1 when no service answers.
+int connect(const ParamOptions& o, const char* command, std::unique_ptr<ParameterClient>& client) {
+  try {
+    client = std::make_unique<ParameterClient>(o, command);
+  } catch (const std::exception& e) {
+    std::cerr << command << ": " << e.what() << "\n";
+    return 2;
+  }
+  return client->discover() ? 0 : 1;
+}
+
 // Prints the replies of a change (set, switch, payload); 0 when every service applied it.
 int reportChange(const char* command, const std::vector<tr::ParameterReply>& replies, bool missing,
                  const std::string& what) {
@@ -264,13 +276,7 @@ int runParam(const ParamOptions& o) {
     return 2;
   }
   std::unique_ptr<ParameterClient> client;
-  try {
-    client = std::make_unique<ParameterClient>(o, command);
-  } catch (const std::exception& e) {
-    std::cerr << command << ": " << e.what() << "\n";
-    return 2;
-  }
-  if (!client->discover()) return 1;
+  if (const int code = connect(o, command, client); code != 0) return code;
   if (o.action == "list") {
     const auto replies = client->ask(p::kList, "", "", -1);
     // One table: the first controller's view (the estimator shows the same keys); others only where they differ.
@@ -343,13 +349,7 @@ int runSwitch(const ParamOptions& o) {
     return 2;
   }
   std::unique_ptr<ParameterClient> client;
-  try {
-    client = std::make_unique<ParameterClient>(o, command);
-  } catch (const std::exception& e) {
-    std::cerr << command << ": " << e.what() << "\n";
-    return 2;
-  }
-  if (!client->discover()) return 1;
+  if (const int code = connect(o, command, client); code != 0) return code;
   if (scheme->make_estimation_law && !client->hasRole(tr::role::kEstimator)) {
     std::cerr << command << ": scheme " << scheme->id << " has an estimation law, and no estimator of robot " << o.robot
               << " runs: start one (rmc launch starts it when the scenario's scheme has one); nothing changed\n";
@@ -390,13 +390,7 @@ int runPayload(const ParamOptions& o, bool set) {
     value = text.str();
   }
   std::unique_ptr<ParameterClient> client;
-  try {
-    client = std::make_unique<ParameterClient>(o, command);
-  } catch (const std::exception& e) {
-    std::cerr << command << ": " << e.what() << "\n";
-    return 2;
-  }
-  if (!client->discover()) return 1;
+  if (const int code = connect(o, command, client); code != 0) return code;
   const auto replies = client->ask(set ? p::kPayloadSet : p::kPayloadClear, o.link, value, client->atStep());
   return reportChange(command, replies, client->missing(), "payload");
 }
