@@ -3,8 +3,8 @@
 //   safety.collision.threshold   [N m] per joint, > 0 (only while the collision detection is on)
 //   safety.max_tracking_error    [rad] per joint, > 0 (.inf: off for a joint)
 //   payload                      rmc payload set|clear: the collision observer's model when no estimate is there
-// Requests are handled on a thread of normal priority of their own (parsing allocates; the loop never waits for
-// it); a change is applied between two cycles under the kit's mutex, without allocating.
+// Requests are handled on a thread of their own at the loop's priority (parsing allocates; the loop never waits
+// for it); a change is applied between two cycles under the kit's mutex, without allocating.
 #pragma once
 
 #include <pthread.h>
@@ -35,8 +35,9 @@ class BridgeParameters {
 
   void start() {
     thread_ = std::thread([this] {
-      sched_param normal{};
-      pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);   // not the loop's SCHED_FIFO
+      // The loop's priority (inherited), not SCHED_OTHER: this thread takes the kit's mutex to apply a change, and a
+      // normal-priority holder preempted by other work stalled the loop (a COMMAND_DEADLINE_MISSED stop 130 ms
+      // after a set, beside two busy loops). Its work is a few microseconds every 10 ms.
       while (!stop_.load()) {
         poll();
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
