@@ -39,7 +39,7 @@ install(TARGETS rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory rmc-r
 install(TARGETS rmc_driver_sim LIBRARY DESTINATION lib)
 
 # ---- the libraries, their headers and the find_package(rmc) package
-set(RMC_EXPORTED_LIBRARIES rmc_dynamics rmc_control rmc_safety rmc_sim rmc_rt rmc_transport)
+set(RMC_EXPORTED_LIBRARIES rmc_dynamics rmc_control rmc_safety rmc_trajectory rmc_robot rmc_sim rmc_rt rmc_transport)
 foreach(target ${RMC_EXPORTED_LIBRARIES})
   string(REGEX REPLACE "^rmc_" "" _name ${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${_name})

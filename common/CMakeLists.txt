@@ -41,12 +41,28 @@ target_include_directories(rmc_safety PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
 target_link_libraries(rmc_safety PUBLIC rmc::control rmc::dynamics Threads::Threads
                                  PRIVATE $<BUILD_INTERFACE:rmc_warnings> tinyxml2::tinyxml2)
 
-# Single-process simulation: plant, trajectories, scenarios, closed loop, run record.
+# Trajectories (transport-free, no simulation): what the trajectory generator and rmc sim both evaluate.
+file(GLOB RMC_TRAJECTORY_SOURCES CONFIGURE_DEPENDS src/trajectory/*.cpp)
+add_library(rmc_trajectory ${RMC_TRAJECTORY_SOURCES})
+add_library(rmc::trajectory ALIAS rmc_trajectory)
+target_include_directories(rmc_trajectory PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(rmc_trajectory PUBLIC rmc::dynamics PRIVATE $<BUILD_INTERFACE:rmc_warnings>)
+
+# Robot configuration (robot files; a scenario's robot sections) and the YAML checking shared with scenarios:
+# what the services load. No plant.
+file(GLOB RMC_ROBOT_SOURCES CONFIGURE_DEPENDS src/robot/*.cpp src/config/*.cpp)
+add_library(rmc_robot ${RMC_ROBOT_SOURCES})
+add_library(rmc::robot ALIAS rmc_robot)
+target_include_directories(rmc_robot PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(rmc_robot PUBLIC rmc::trajectory rmc::safety rmc::control rmc::dynamics
+                                PRIVATE $<BUILD_INTERFACE:rmc_warnings> yaml-cpp)
+
+# Single-process simulation: plant, scenarios (a robot plus the plant), closed loop, run record.
 file(GLOB RMC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(rmc_sim ${RMC_SIM_SOURCES})
 add_library(rmc::sim ALIAS rmc_sim)
 target_include_directories(rmc_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(rmc_sim PUBLIC rmc::safety rmc::control rmc::dynamics PRIVATE $<BUILD_INTERFACE:rmc_warnings> yaml-cpp)
+target_link_libraries(rmc_sim PUBLIC rmc::robot rmc::trajectory rmc::safety rmc::control rmc::dynamics PRIVATE $<BUILD_INTERFACE:rmc_warnings> yaml-cpp)
 
 # Real-time process set-up (priority, mlockall, affinity) in one place.
 add_library(rmc_rt src/rt/realtime.cpp)

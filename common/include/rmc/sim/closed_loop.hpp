@@ -11,12 +11,14 @@
 #include "rmc/control/scheme.hpp"
 #include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/sim/plant.hpp"
+#include "rmc/trajectory/protective_stop_hold.hpp"
+#include "rmc/trajectory/trajectory.hpp"
 
 namespace rmc::sim {
 
-// Desired q, qd, qdd at time t (a pure function of t and the goals).
-using SetpointFunction =
-    std::function<void(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, Eigen::VectorXd& qdd)>;
+// Desired q, qd, qdd at time t (rmc/trajectory: the trajectory generator's code, which the services share).
+using SetpointFunction = rmc::trajectory::SetpointFunction;
+using rmc::trajectory::ProtectiveStopHold;
 
 struct ClosedLoopOptions {
   double rate_hz = 1000.0;
@@ -51,26 +53,6 @@ RunRecord runClosedLoop(Plant& plant,
                         const SetpointFunction& setpoint,
                         const ClosedLoopOptions& options,
                         const Eigen::VectorXd& phi_true);
-
-// After a protective stop the setpoint holds where the robot came to rest instead of running on, as
-// rmc-trajectory does (services/trajectory/trajectory_main.cpp, protectiveStop()): once the supervisor was
-// seen STOPPING and then no longer STOPPING (or ACTIVE, then HOLD / FAULT directly), the setpoint is the
-// position measured then, with zero velocity and acceleration, for the rest of the run. (A stand-in until the
-// closed loop uses the trajectory generator's core.)
-class ProtectiveStopHold {
- public:
-  // The supervisor state a joint_state carried and the q measured with it.
-  void observe(std::uint8_t supervisor_state, const Eigen::VectorXd& q);
-  bool holding() const { return holding_; }
-  const Eigen::VectorXd& target() const { return target_; }
-  // When holding: q_d = target, qd_d = qdd_d = 0.
-  void apply(Eigen::VectorXd& q_d, Eigen::VectorXd& qd_d, Eigen::VectorXd& qdd_d) const;
-
- private:
-  std::uint8_t last_state_ = 0;  // INIT
-  bool stopping_seen_ = false, holding_ = false;
-  Eigen::VectorXd target_;
-};
 
 // Test hooks of the supervised loop (an operator request, a controller that falls silent). Both are optional.
 struct SupervisedLoopHooks {

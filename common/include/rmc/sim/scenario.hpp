@@ -1,5 +1,6 @@
-// Scenario files of `rmc sim` (YAML): robot, plant (payload, friction, disturbance, initial state),
-// trajectory, controller (scheme id and its gains) and estimator. docs/sim.md documents every key.
+// Scenario files of `rmc sim` (YAML): a robot (rmc/robot/robot_config.hpp, inline or `robot: FILE.yaml`) plus the
+// plant (payload, friction, disturbance, initial state), the trajectory program and the duration. docs/sim.md
+// documents every key.
 //
 // Loading validates everything and reports ALL problems at once in one ScenarioError, each naming the key
 // path
@@ -12,7 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "rmc/config/config_error.hpp"
 #include "rmc/control/scheme.hpp"
+#include "rmc/robot/robot_config.hpp"
 #include "rmc/dynamics/model.hpp"
 #include "rmc/safety/black_box.hpp"
 #include "rmc/safety/safety_settings.hpp"
@@ -23,13 +26,9 @@
 
 namespace rmc::sim {
 
-class ScenarioError : public std::runtime_error {
+class ScenarioError : public rmc::config::ConfigError {
  public:
-  explicit ScenarioError(std::vector<std::string> errors);
-  const std::vector<std::string>& errors() const { return errors_; }
-
- private:
-  std::vector<std::string> errors_;
+  using rmc::config::ConfigError::ConfigError;
 };
 
 struct PayloadSpec {
@@ -40,13 +39,10 @@ struct PayloadSpec {
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the COM, link-frame axes [kg m^2]
 };
 
-struct Scenario {
-  std::string source;           // the scenario file ("<string>" when loaded from text)
-  std::string robot_path;       // resolved (absolute) URDF path of the controller's model
+// A robot (rmc/robot/robot_config.hpp: model, scheme and gains, estimator, safety, trajectory, driver) plus what
+// only a simulation has: the plant, the trajectory program's start and the run length.
+struct Scenario : rmc::robot::RobotConfig {
   std::string plant_urdf_path;  // resolved URDF path of the plant (default: robot_path)
-  Eigen::Vector3d gravity{0.0, 0.0, -9.81};
-  double rate_hz = 1000.0;
-  double duration_s = 0.0;
 
   PayloadSpec payload;
   Eigen::VectorXd viscous_friction, coulomb_friction;  // per joint
@@ -55,29 +51,10 @@ struct Scenario {
   Eigen::VectorXd initial_q, initial_qd;
   PlantEngineKind plant_engine = PlantEngineKind::kRmc;  // plant.engine: which engine integrates the plant
 
-  TrajectorySpec trajectory;
-
-  const rmc::control::SchemeDefinition* scheme = nullptr;
-  rmc::control::ParameterValues gains;  // every parameter of the scheme's schema, defaults filled in
-  rmc::control::InitialEstimate initial_estimate = rmc::control::InitialEstimate::kNominal;
-
-  // The `safety:` section (rmc/safety/safety_settings.hpp), with the robot URDF's <safety_controller> soft
-  // limits. The bridge and `rmc sim` apply the same settings (makeSupervisorConfig).
-  rmc::safety::SafetySettings safety;
-
-  rmc::dynamics::Model controller_model;  // what the control and estimation laws know
-  rmc::dynamics::Model plant_model;       // what is simulated (payload added)
-  std::vector<std::string> warnings;      // URDF loader warnings, prefixed with the key (robot / plant.urdf)
-
-  long steps() const;  // round(duration_s * rate_hz)
+  rmc::dynamics::Model plant_model;  // what is simulated (payload added)
 };
 
-struct ScenarioOptions {
-  // `key.path=value` overrides applied to the YAML tree before validation (the value is parsed as YAML).
-  std::vector<std::string> overrides;
-  // Extra schemes accepted besides the registry's (tests use this to run a law of their own).
-  std::vector<const rmc::control::SchemeDefinition*> extra_schemes;
-};
+using ScenarioOptions = rmc::robot::RobotOptions;
 
 // Throws ScenarioError listing every problem.
 Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options = {});
@@ -94,10 +71,8 @@ ClosedLoopOptions closedLoopOptions(const Scenario& scenario);
 // The plant's parameters in the regressor's body order (10 n), for the Lyapunov functions.
 Eigen::VectorXd truePlantParameters(const Scenario& scenario);
 
-// The supervisor's configuration for this scenario: the bridge's defaults (rmc::safety::
-// bridgeSupervisorDefaults at 1 / rate_hz) and the scenario's `safety:` settings. `rmc sim` uses
-// lockstep = true.
-rmc::safety::SupervisorConfig makeSupervisorConfig(const Scenario& scenario, bool lockstep = true);
+// The supervisor's configuration: rmc::robot::makeSupervisorConfig of the scenario's robot.
+using rmc::robot::makeSupervisorConfig;
 
 struct RunOptions {
   bool supervised = true;                     // false: the loop without the supervisor (runClosedLoop)

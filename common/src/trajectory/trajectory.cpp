@@ -1,4 +1,4 @@
-#include "rmc/sim/trajectory.hpp"
+#include "rmc/trajectory/trajectory.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace rmc::sim {
+namespace rmc::trajectory {
 
 namespace {
 
@@ -648,4 +648,4 @@ std::string checkReference(const Trajectory& trajectory, const rmc::dynamics::Mo
   return {};
 }
 
-}  // namespace rmc::sim
+}  // namespace rmc::trajectory
