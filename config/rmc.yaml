@@ -26,8 +26,11 @@ bridge:
     stop_deceleration: 10        # [rad/s^2] per joint (scalar or list) during STOPPING
     stop_gain: 50                # [1/s] STOPPING: a = -clamp(stop_gain qd, stop_deceleration)
     stop_velocity_tolerance: 0.001   # [rad/s] STOPPING -> HOLD below this (or after the stop time budget)
-    hold_kp: 400                 # [1/s^2] HOLD stiffness, scaled by M_ii
-    hold_kd: 40                  # [1/s] HOLD damping, scaled by M_ii
+    hold_kp: 400                 # [1/s^2] HOLD stiffness and
+    hold_kd: 40                  # [1/s] HOLD damping, through the whole mass matrix at the hold position (not its
+                                 #   diagonal): tau = g(q) + M(q_hold) (hold_kp (q_hold - q) - hold_kd qd) - d (d: the
+                                 #   momentum observer's estimate of what the model misses), so every mode of the arm
+                                 #   has omega^2 = hold_kp, 2 zeta omega = hold_kd (defaults: 20 rad/s, critical)
     fallback_effort: 1000        # [N m] limit of joints whose URDF has no effort limit (effort="0")
     check_position_limits: true
     position_limit_margin: 0     # [rad]

@@ -47,7 +47,8 @@ TEST(BridgeAllocation, SupervisorHotPathDoesNotAllocate) {
   };
   for (int i = 0; i < 50; ++i) cycle(nullptr);            // HOLD
   for (int i = 0; i < 50; ++i) cycle(&command);           // ACTIVE
-  for (int i = 0; i < 3; ++i) cycle(nullptr);             // timeout -> STOPPING -> HOLD
+  for (int i = 0; i < 3; ++i) cycle(nullptr);             // command deadline: no command for > command_timeout_s
+                                                          // in cycle() (the bridge's path) -> STOPPING -> HOLD
   cycle(&command);
   supervisor.reject(supervisor.checkCommand(bad_command.data(), 7), k);   // ACTIVE -> STOPPING
   cycle(&bad_command);                                    // refused inside cycle()
@@ -60,7 +61,6 @@ TEST(BridgeAllocation, SupervisorHotPathDoesNotAllocate) {
   cycle(&command);
   qd[5] = 0.0;
   supervisor.livelinessLost(k);
-  supervisor.commandDeadlineMissed(k);
   supervisor.requestStop(k);
   supervisor.requestEstop(k);
   cycle(&command);                                        // FAULT

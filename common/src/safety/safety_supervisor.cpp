@@ -686,12 +686,6 @@ void SafetySupervisor::livelinessLost(std::int64_t step) {
                  "controller liveliness lost", false);
 }
 
-void SafetySupervisor::commandDeadlineMissed(std::int64_t step) {
-  if (state_ != state::kActive) return;
-  protectiveStop(reason::kCommandDeadlineMissed, step, -1, kNotApplicable, kNotApplicable,
-                 "command deadline missed", false);
-}
-
 void SafetySupervisor::driverError(std::int64_t step, const char* what) {
   enabled_ = false;
   if (state_ == state::kFault) return;

@@ -162,7 +162,6 @@ class SafetySupervisor {
   // External triggers. reject(): a command failed checkCommand (-> STOPPING from ACTIVE, event either way).
   void reject(const CommandCheck& check, std::int64_t step);
   void livelinessLost(std::int64_t step);                 // -> STOPPING (from ACTIVE)
-  void commandDeadlineMissed(std::int64_t step);          // -> STOPPING (from ACTIVE); DDS deadline event
   void driverError(std::int64_t step, const char* what);  // -> FAULT
   void requestStop(std::int64_t step);                    // -> STOPPING (ACTIVE) / stays HOLD
   void requestEstop(std::int64_t step);                   // -> FAULT
