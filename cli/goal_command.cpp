@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -19,6 +20,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "goal_id.hpp"
 #include "operator_transport.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
@@ -35,7 +37,8 @@ struct GoalOptions {
   std::vector<double> hold, quintic, start, center, amplitude, frequency;
   double duration = 0.0;
   double start_time = 0.0;
-  unsigned goal_id = 0;
+  std::uint32_t goal_id = 0;      // --id (given: goal_id_given)
+  bool goal_id_given = false;
   double answer_s = 3.0;          // --answer-timeout (and --wait's old meaning)
   bool follow = false;            // --wait given: follow the goal to its outcome
   double follow_s = 0.0;          // --wait S: longest follow [s] (0: the goal's duration + 30 s)
@@ -126,8 +129,16 @@ int followGoal(const GoalOptions& o, const tr::Goal& goal, tr::Subscriber<tr::To
 
 int runGoal(const GoalOptions& o) {
   tr::Goal goal;
-  if (!goal.robot.assign(o.robot)) {
-    std::cerr << "rmc goal: --robot: expected at most 64 characters\n";
+  // The name becomes part of the topic names (rmc/<robot>/goal): the same rule as the services' (checked before
+  // the participant exists, instead of the vendor's "Bad Parameter").
+  if (std::string error = tr::checkName("--robot", o.robot); !error.empty()) {
+    std::cerr << "rmc goal: " << error << "\n";
+    return 2;
+  }
+  goal.robot.assign(o.robot);
+  if (o.goal_id_given && o.goal_id == 0) {
+    std::cerr << "rmc goal: --id: expected a goal id 1..4294967295 (the trajectory generator refuses 0; without "
+                 "--id: a random id), got 0\n";
     return 2;
   }
   const int kinds = !o.hold.empty() + !o.quintic.empty() + !o.center.empty();
@@ -161,10 +172,10 @@ int runGoal(const GoalOptions& o) {
   }
   if (!ok) return 2;
   goal.start_time = o.start_time;
-  // Default id: the wall clock in milliseconds (two goals sent within the same second must differ: the
-  // trajectory generator ignores a repeated id).
-  goal.goal_id = o.goal_id ? o.goal_id : static_cast<std::uint32_t>((tr::wallClockNs() / 1000000) & 0x7fffffff);
-  if (goal.goal_id == 0) goal.goal_id = 1;
+  // Without --id a random id (goal_id.hpp): the trajectory generator follows a goal whatever its id (it only
+  // refuses 0), and its answer and the setpoints tell goals apart by their ids alone, so two invocations of
+  // rmc goal must not pick the same one, within the same millisecond included.
+  goal.goal_id = o.goal_id_given ? o.goal_id : defaultGoalId();
   goal.issuer.assign("rmc-goal-" + std::to_string(getpid()));
   goal.stamp_ns = tr::wallClockNs();
 
@@ -192,17 +203,23 @@ int runGoal(const GoalOptions& o) {
   publisher.write(goal);
   publisher.waitForAcknowledgments(std::chrono::seconds(1));
   const std::string accepted = "following goal " + std::to_string(goal.goal_id);
+  // "following goal 12" must not be taken for goal 123's answer (the status is transient local: the answer to an
+  // earlier goal is the first status this reader gets).
+  auto answers = [](const std::string& detail, const std::string& prefix) {
+    return detail.rfind(prefix, 0) == 0 &&
+           (detail.size() == prefix.size() || !std::isdigit(static_cast<unsigned char>(detail[prefix.size()])));
+  };
   const std::string refused = "goal " + std::to_string(goal.goal_id) + " refused";
   tr::ServiceStatus s;
   while (std::chrono::steady_clock::now() < until) {
     while (status.take(s)) {
       if (s.role != tr::role::kTrajectory) continue;
       const std::string detail = s.detail.str();
-      if (detail.rfind(accepted, 0) == 0) {
+      if (answers(detail, accepted)) {
         std::cout << "goal " << goal.goal_id << " accepted by " << s.service.str() << std::endl;
         return o.follow ? followGoal(o, goal, setpoints, states) : 0;
       }
-      if (detail.rfind(refused, 0) == 0) {
+      if (answers(detail, refused)) {
         std::cout << detail << "\n";
         return 3;
       }
@@ -229,7 +246,7 @@ void registerGoalCommands(CLI::App& app) {
   goal->add_option("--sine-amplitude", o->amplitude, "Sine amplitude [rad]")->delimiter(',');
   goal->add_option("--sine-frequency", o->frequency, "Sine frequency per joint [Hz]")->delimiter(',');
   goal->add_option("--start-time", o->start_time, "Control time t at which the goal starts [s] (past: now)");
-  goal->add_option("--id", o->goal_id, "Goal id (default: from the clock)");
+  goal->add_option("--id", o->goal_id, "Goal id 1..4294967295 (default: a random even id in [65536, 2^31))");
   goal->add_option("--answer-timeout", o->answer_s, "Seconds to wait for the trajectory generator's answer (default 3)");
   goal->add_option("--wait", o->follow_s,
                    "Follow the goal to its outcome: progress, then SUCCEEDED (exit 0) or ABORTED: reason (exit 1); "
@@ -241,6 +258,7 @@ void registerGoalCommands(CLI::App& app) {
                    "--wait: largest |q_d - q| on the way [rad] (default 0.25; 0: off)");
   goal->callback([o, goal] {
     o->follow = goal->count("--wait") > 0;
+    o->goal_id_given = goal->count("--id") > 0;
     const int code = runGoal(*o);
     if (code != 0) throw CLI::RuntimeError(code);
   });

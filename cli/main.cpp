@@ -63,7 +63,13 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (explainMissingSubcommand(app, e)) return 2;  // a usage error, as every refused value of rmc
-    return app.exit(e);
+    // app.exit prints CLI11's message (the help for --help). A command's own exit code (CLI::RuntimeError) and the
+    // help's 0 pass through; every other parse error is a usage error and exits 2 like every refused value of
+    // rmc, not with CLI11's own codes (a required option missing was 106, a value outside its set 105, a value
+    // that does not convert 104).
+    const int code = app.exit(e);
+    if (code == 0 || dynamic_cast<const CLI::RuntimeError*>(&e) != nullptr) return code;
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "rmc: error: " << e.what() << "\n";
     return 1;

@@ -211,6 +211,16 @@ class ParameterClient {
   bool missing_ = false;
 };
 
+// --robot becomes part of the topic names (rmc/<robot>/parameter_request): the services' rule, checked before any
+// participant exists (the vendor's own answer is "Bad Parameter (-3)"). False (with the message) when refused.
+bool checkRobot(const ParamOptions& o, const char* command) {
+  if (std::string error = tr::checkName("--robot", o.robot); !error.empty()) {
+    std::cerr << command << ": " << error << "\n";
+    return false;
+  }
+  return true;
+}
+
 // The client, once the services that answer were found: 0; 2 when the participant cannot be made (bad flags,
 // keystore), 1 when no service answers.
 int connect(const ParamOptions& o, const char* command, std::unique_ptr<ParameterClient>& client) {
@@ -253,10 +263,7 @@ int reportChange(const char* command, const std::vector<tr::ParameterReply>& rep
 
 int runParam(const ParamOptions& o) {
   const char* command = "rmc param";
-  if (std::string error = tr::checkName("--robot", o.robot); !error.empty()) {
-    std::cerr << command << ": " << error << "\n";
-    return 2;
-  }
+  if (!checkRobot(o, command)) return 2;
   std::string key = o.key, value;
   if (o.action == "set") {
     const std::size_t eq = o.key.find('=');
@@ -325,6 +332,7 @@ int runParam(const ParamOptions& o) {
 
 int runSwitch(const ParamOptions& o) {
   const char* command = "rmc switch";
+  if (!checkRobot(o, command)) return 2;
   const rmc::control::SchemeDefinition* scheme = rmc::control::findScheme(o.scheme);
   if (!scheme) {
     std::string ids;
@@ -361,6 +369,7 @@ int runSwitch(const ParamOptions& o) {
 
 int runPayload(const ParamOptions& o, bool set) {
   const char* command = set ? "rmc payload set" : "rmc payload clear";
+  if (!checkRobot(o, command)) return 2;
   std::string value;
   if (set) {
     if (o.link.empty()) {

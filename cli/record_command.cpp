@@ -374,6 +374,12 @@ void registerRecordCommands(CLI::App& app) {
   record->add_flag("--lockstep", o->lockstep, "Record a lockstep run (reliable keep-all readers)");
   addOperatorTransportOptions(*record, o->transport, "/rmc/recorder");
   record->callback([o] {
+    // The name becomes part of the topic names (rmc/<robot>/joint_state): the services' rule, checked before the
+    // participant exists (the vendor's own answer is "Bad Parameter (-3)"); with --csv it selects the robot.
+    if (std::string error = tr::checkName("--robot", o->robot); !error.empty()) {
+      std::cerr << (o->csv.empty() ? "rmc record: " : "rmc record --csv: ") << error << "\n";
+      throw CLI::RuntimeError(2);
+    }
     const int code = o->csv.empty() ? runRecord(*o) : runCsv(*o);
     if (code != 0) throw CLI::RuntimeError(code);
   });

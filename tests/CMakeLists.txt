@@ -49,6 +49,10 @@ add_dependencies(rmc_test_cli rmc)
 rmc_add_gtest(rmc_test_launch_flags cli/launch_flags_test.cpp)
 add_dependencies(rmc_test_launch_flags rmc)
 
+# The default goal id of rmc goal (cli/goal_id.hpp; issue 10 item 15).
+rmc_add_gtest(rmc_test_goal_id cli/goal_id_test.cpp)
+target_include_directories(rmc_test_goal_id PRIVATE ${PROJECT_SOURCE_DIR}/cli)
+
 # Control schemes and the single-process simulation: every *_test.cpp of the folder (one file per scheme group).
 file(GLOB RMC_CONTROL_TESTS CONFIGURE_DEPENDS control/*_test.cpp)
 list(FILTER RMC_CONTROL_TESTS EXCLUDE REGEX "no_allocation_test")

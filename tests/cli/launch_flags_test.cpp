@@ -134,4 +134,68 @@ TEST(CliMessages, OperatorToolsRefuseADomainOutOfRange) {
   EXPECT_TRUE(contains(r.out, "RMC_DDS_DOMAIN: expected a DDS domain id 0..232, got \"abc\"")) << r.out;
 }
 
+// `rmc goal`, `rmc switch`, `rmc payload set|clear` and `rmc record` check --robot as `rmc safety` and `rmc param`
+// do (issue 10 item 16): before, each created its participant and its topic "rmc/pa nda/..." and printed the
+// vendor's "Bad Parameter (-3)" (exit 1 or 2). Now: exit 2, the flag, the value and what is expected, and no
+// participant (nothing else runs before the check that would need one).
+TEST(CliMessages, GoalSwitchPayloadAndRecordRefuseARobotNameThatCannotBeATopicName) {
+  const std::string out = ::testing::TempDir() + "rmc_cli_messages_" + std::to_string(getpid()) + ".mcap";
+  const struct {
+    const char* command;
+    std::string args;
+  } cases[] = {
+      {"rmc goal", "goal --hold 0,0 --answer-timeout 0.5"},
+      {"rmc switch", "switch pd_gravity --wait 0.5"},
+      {"rmc payload set", "payload set --link panda_link8 --mass 1 --com 0,0,0.05 --wait 0.5"},
+      {"rmc payload clear", "payload clear --wait 0.5"},
+      {"rmc record", "record --out " + out + " --duration 0.5 --wait 0"},
+  };
+  for (const auto& c : cases) {
+    const CommandResult r = rmc(c.args + " --robot 'pa nda' --loopback --domain 89");
+    EXPECT_EQ(r.exit_code, 2) << c.args << ":\n" << r.out;
+    EXPECT_TRUE(contains(r.out, std::string(c.command) + ": --robot: expected only [A-Za-z0-9_-], got \"pa nda\""))
+        << c.args << ":\n" << r.out;
+    EXPECT_FALSE(contains(r.out, "Bad Parameter")) << c.args << ":\n" << r.out;
+  }
+  EXPECT_FALSE(fs::exists(out)) << "rmc record wrote " << out << " for a refused --robot";
+  const CommandResult r = rmc("goal --hold 0,0 --robot " + std::string(65, 'r') + " --loopback --domain 89");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_TRUE(contains(r.out, "rmc goal: --robot: expected 1..64 characters of [A-Za-z0-9_-]")) << r.out;
+}
+
+// A required option or argument missing, a value outside its set or one that does not convert: CLI11's message
+// and exit 2, the usage error of every rmc command (before: CLI11's own codes, 106 for `rmc replay` without its
+// file and `rmc payload set` without --link, 105, 104).
+TEST(CliMessages, UsageErrorsFoundByTheParserExit2WithItsMessage) {
+  const struct {
+    const char* args;
+    const char* message;
+  } cases[] = {
+      {"replay", "file is required"},
+      {"payload set --mass 1 --com 0,0,0", "--link is required"},
+      {"payload set --link panda_link8 --com 0,0,0", "--mass is required"},
+      {"param", "ACTION is required"},
+      {"safety bogus", "REQUEST: bogus not in {enable,stop,estop,reset}"},
+      {"goal --hold 0,0 --id abc", "Could not convert: --id = abc"},
+      {"launch --standby abc", "Could not convert: --standby = abc"},
+  };
+  for (const auto& c : cases) {
+    const CommandResult r = rmc(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << ":\n" << r.out;
+    EXPECT_TRUE(contains(r.out, c.message)) << c.args << ": expected \"" << c.message << "\" in:\n" << r.out;
+  }
+  // --help is not an error.
+  const CommandResult help = rmc("replay --help");
+  EXPECT_EQ(help.exit_code, 0) << help.out;
+}
+
+// A goal id given with --id is sent as given; 0 is refused by the trajectory generator, so rmc goal refuses it
+// before sending (before: 0 silently became a clock-based id).
+TEST(CliMessages, GoalRefusesId0) {
+  const CommandResult r = rmc("goal --hold 0,0 --id 0 --loopback --domain 89");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_TRUE(contains(r.out, "rmc goal: --id: expected a goal id 1..4294967295")) << r.out;
+  EXPECT_TRUE(contains(r.out, "got 0")) << r.out;
+}
+
 }  // namespace
