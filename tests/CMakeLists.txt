@@ -200,6 +200,22 @@ rmc_lockstep_test(start_order.estimator_first_mixed planar2_adaptive_slotine_li.
                   LAUNCH --dds fastdds --dds-estimator cyclonedds --start-order estimator,controller,bridge,trajectory
                   --start-delay 0.4 SETS duration_s=1)
 
+# rmc launch reports one row count (issue 10 item 17): the "run record" line, the recorder's EXITED status and the
+# CSV's data rows, in lockstep (domain 185) and in real time (186).
+add_executable(rmc_test_launch_record_rows cli/launch_record_rows_test.cpp)
+target_link_libraries(rmc_test_launch_record_rows PRIVATE rmc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(rmc_test_launch_record_rows PRIVATE ${RMC_TEST_DEFINITIONS})
+target_include_directories(rmc_test_launch_record_rows PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+add_dependencies(rmc_test_launch_record_rows rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)
+add_test(NAME dds.lockstep.LaunchRecordRows.cyclonedds
+         COMMAND rmc_test_launch_record_rows --gtest_filter=Modes/LaunchRecordRows.*/lockstep)
+set_tests_properties(dds.lockstep.LaunchRecordRows.cyclonedds PROPERTIES LABELS "dds;multiprocess;cli" TIMEOUT 300
+                     FIXTURES_REQUIRED dds_shm)
+add_test(NAME dds.realtime.LaunchRecordRows.cyclonedds
+         COMMAND rmc_test_launch_record_rows --gtest_filter=Modes/LaunchRecordRows.*/realtime)
+set_tests_properties(dds.realtime.LaunchRecordRows.cyclonedds PROPERTIES LABELS "dds;multiprocess;realtime;cli"
+                     TIMEOUT 180 RUN_SERIAL TRUE FIXTURES_REQUIRED dds_shm)
+
 # Every one of the 24 start orders (domain 133).
 add_test(NAME dds.lockstep.every_start_order
   COMMAND ${CMAKE_COMMAND} -DRMC=$<TARGET_FILE:rmc>
