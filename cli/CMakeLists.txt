@@ -13,7 +13,7 @@ add_executable(rmc
   resources.cpp
 )
 target_link_libraries(rmc PRIVATE rmc::dynamics rmc::control rmc::sim rmc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
-  rmc_service_common rmc::transport_all yaml-cpp)
+  rmc_service_common rmc_recorder rmc::transport_all yaml-cpp)
 # No path of this machine is compiled in (README "Install"): the services are started from the directory of `rmc`
 # (build/bin/rmc-<service>, <prefix>/bin/rmc-<service>), its files are in ../share/rmc/ (cli/resources.hpp).
 add_dependencies(rmc rmc-bridge rmc-controller rmc-estimator rmc-trajectory)

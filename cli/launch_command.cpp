@@ -429,7 +429,7 @@ std::string durationSource(const svc::CommonOptions& options, const svc::Service
   if (options.duration_s >= 0)
     text << "--duration " << options.duration_s << " s";
   else
-    text << "duration_s " << setup.scenario.duration_s << " s of " << options.scenario;
+    text << "duration_s " << setup.robot_config.duration_s << " s of " << options.scenario;
   return text.str();
 }
 
@@ -474,9 +474,9 @@ int runPlan(const LaunchOptions& o, HostPlan plan, svc::CommonOptions launcher_o
             const std::filesystem::path& log_dir, const std::string& latency_path) {
   auto logger = spdlog::get("launch") ? spdlog::get("launch") : svc::makeLogger("launch", o.common.log_level);
   if (plan.recorder) launcher_options.name = "recorder";
-  svc::ServiceSetup setup;
+  svc::RecorderSetup setup;
   try {
-    setup = svc::makeServiceSetup(launcher_options, tr::role::kRecorder);
+    setup = svc::makeRecorderSetup(launcher_options);
   } catch (const std::exception& e) {
     std::filesystem::remove_all(log_dir);
     return fail2(e.what());
@@ -956,9 +956,9 @@ int runLaunch(const LaunchOptions& o, CLI::App& app) {
   // Validate everything once, here, before starting anything.
   svc::CommonOptions recorder_options = o.common;
   recorder_options.name = "recorder";
-  svc::ServiceSetup setup;
+  svc::RecorderSetup setup;
   try {
-    setup = svc::makeServiceSetup(recorder_options, tr::role::kRecorder);
+    setup = svc::makeRecorderSetup(recorder_options);
   } catch (const std::exception& e) {
     return fail2(e.what());
   }

@@ -85,7 +85,7 @@ target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
 # The recorder of `rmc launch` without DDS (services/recorder: RecordAssembler).
 rmc_add_gtest(rmc_test_recorder recorder/record_assembler_test.cpp)
-target_link_libraries(rmc_test_recorder PRIVATE rmc_service_common)
+target_link_libraries(rmc_test_recorder PRIVATE rmc_recorder)
 
 # Transport backends (one binary per vendor, plus the cross-vendor and in-process tests). Each DDS test uses a
 # domain id of its own (see tests/transport/README.md) so that tests can run in parallel.

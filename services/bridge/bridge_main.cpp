@@ -42,7 +42,8 @@
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
 #include "rmc/safety/black_box.hpp"
-#include "rmc/sim/scenario.hpp"
+#include "rmc/bridge/sim_driver_options.hpp"
+#include "rmc/robot/robot_config.hpp"
 
 namespace rmc::services {
 namespace {
@@ -83,8 +84,8 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
   // a valid command, 1000 N m where the URDF has no effort limit, torque rate limited to 5 N m per ms in real
   // time, not in lockstep) with the scenario's `safety:` settings, exactly as `rmc sim` builds them
   // (lockstep must equal it); then bridge.supervisor of the deployment config.
-  br::SupervisorConfig c = rmc::sim::makeSupervisorConfig(setup.scenario, setup.mode == tr::Mode::kLockstep);
-  const int n = setup.scenario.controller_model.dof();
+  br::SupervisorConfig c = rmc::robot::makeSupervisorConfig(setup.robot_config, setup.mode == tr::Mode::kLockstep);
+  const int n = setup.robot_config.controller_model.dof();
   if (!setup.section) return c;
   if (!setup.section.IsMap()) {
     errors.push_back(setup.config_name + ": bridge: expected a map");
@@ -199,7 +200,7 @@ br::BridgeCoreConfig coreConfig(const ServiceSetup& setup, const BridgeOptions& 
   c.controllers = options.controllers;
   if (c.controllers.empty()) c.controllers = {"controller"};
   if (c.controllers.size() == 1 && c.controllers[0] == "*") c.controllers.clear();
-  c.with_estimate = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
+  c.with_estimate = static_cast<bool>(setup.robot_config.scheme->make_estimation_law);
   c.safety_requesters = options.safety_requesters;
   if (c.safety_requesters.empty()) c.safety_requesters = {"operator", "rmc-safety-*"};
   if (c.safety_requesters.size() == 1 && c.safety_requesters[0] == "*") c.safety_requesters.clear();
@@ -212,7 +213,7 @@ class BridgeService {
                 const br::SupervisorConfig& config, const std::string& driver_name)
       : kit_(setup),
         options_(options),
-        model_(setup.scenario.controller_model),
+        model_(setup.robot_config.controller_model),
         n_(model_.dof()),
         events_(kit_.participant(), setup),
         state_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kJointState]),
@@ -243,9 +244,16 @@ class BridgeService {
     driver_ = std::make_unique<br::LoadedDriver>(br::loadDriver(driver_name));
     driver_config_.model = &model_;
     driver_config_.period_s = setup.period_s;
-    driver_config_.scenario_path = common.scenario;
-    driver_config_.scenario_overrides = common.sets;
-    if (setup.section && setup.section["driver_options"]) driver_config_.options_yaml = YAML::Dump(setup.section["driver_options"]);
+    // The driver's options: bridge.driver_options of the config, else the robot file's driver.options; the sim
+    // driver started with a scenario gets that scenario (its plant) and the --set overrides.
+    driver_config_.config_directory = setup.robot_config.directory;
+    if (setup.section && setup.section["driver_options"]) {
+      driver_config_.options_yaml = YAML::Dump(setup.section["driver_options"]);
+    } else if (setup.robot_config.driver.given && !setup.robot_config.driver.options_yaml.empty()) {
+      driver_config_.options_yaml = setup.robot_config.driver.options_yaml;
+    } else if (setup.from_scenario && driver_name == "sim") {
+      driver_config_.options_yaml = br::simDriverOptions(std::filesystem::absolute(setup.config_file).string(), common.sets);
+    }
     measured_.q = Eigen::VectorXd::Zero(n_);
     measured_.qd = measured_.q;
     measured_.tau_measured = measured_.q;
@@ -254,7 +262,7 @@ class BridgeService {
     kit_.status().setSession(core_.session());
     latency_ns_.assign(static_cast<std::size_t>(std::max<long>(setup.steps, 0)), -1);
     command_sub_ = kit_.subscribe<tr::TopicId::kTorqueCommand>(setup.qos[tr::TopicId::kTorqueCommand], [this] { onCommands(); });
-    if (setup.scenario.scheme->make_estimation_law)   // the supervisor's collision observer uses the estimate
+    if (setup.robot_config.scheme->make_estimation_law)   // the supervisor's collision observer uses the estimate
       estimate_sub_ = kit_.subscribe<tr::TopicId::kEstimate>(setup.qos[tr::TopicId::kEstimate], [this] { onEstimates(); });
     request_sub_ = std::make_unique<tr::Subscriber<tr::TopicId::kSafetyRequest>>(
         kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSafetyRequest]);
@@ -323,7 +331,7 @@ class BridgeService {
   // reader matched are lost) and all run the same scenario (config hash).
   bool waitForLockstepPeers() {
     const ServiceSetup& setup = kit_.setup();
-    const bool with_estimator = static_cast<bool>(setup.scenario.scheme->make_estimation_law);
+    const bool with_estimator = static_cast<bool>(setup.robot_config.scheme->make_estimation_law);
     const int expected = 2 + (with_estimator ? 1 : 0) + (setup.with_recorder ? 1 : 0);
     std::vector<std::string> peers = {"trajectory", "controller"};
     if (with_estimator) peers.emplace_back("estimator");
@@ -696,7 +704,8 @@ int main(int argc, char** argv) {
             ->delimiter(',');
       },
       [&](const ServiceSetup& setup, const CommonOptions& common) {
-        if (driver.empty()) driver = "sim";
+        // --driver, else config bridge.driver, else the robot file's driver.name, else sim.
+        if (driver.empty()) driver = setup.robot_config.driver.given ? setup.robot_config.driver.name : "sim";
         BridgeService service(setup, common, bridge, supervisor, driver);
         return service.run();
       },

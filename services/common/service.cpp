@@ -50,10 +50,13 @@ bool envFlag(const char* name, bool& out) {
 }  // namespace
 
 void addCommonOptions(CLI::App& app, CommonOptions& o) {
-  app.add_option("scenario", o.scenario, "Scenario file (robot, plant, trajectory, controller, estimator)")
-      ->required()
+  app.add_option("scenario", o.scenario,
+                 "Scenario file: its robot sections are read (robot, trajectory, controller, estimator, safety), "
+                 "never its plant")
       ->check(CLI::ExistingFile);
-  app.add_option("--set", o.sets, "Override a scenario key: key.path=value (repeatable)");
+  app.add_option("--robot", o.robot_file, "Robot file (docs/robot.md) instead of a scenario: a real arm's configuration")
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", o.sets, "Override a key of the scenario or robot file: key.path=value (repeatable)");
   app.add_option("--config", o.config, "Deployment config file (transport, QoS, per-service sections)")
       ->check(CLI::ExistingFile);
   app.add_option("--dds", o.dds, "Transport: fastdds, cyclonedds or inprocess (default: config, env RMC_DDS, cyclonedds)");
@@ -97,7 +100,7 @@ std::string hostName() {
 }
 
 ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
-                              const SectionValidator& validate_section) {
+                              const SectionValidator& validate_section, const rmc::robot::RobotConfig* loaded) {
   ServiceSetup setup;
   setup.role = role;
   setup.instance = options.name.empty() ? roleName(role) : options.name;
@@ -107,12 +110,26 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   setup.mode = options.lockstep ? tr::Mode::kLockstep : tr::Mode::kRealTime;
   setup.with_recorder = options.with_recorder;
 
-  try {
-    setup.scenario = rmc::sim::loadScenarioFile(options.scenario, rmc::sim::ScenarioOptions{options.sets, {}});
-  } catch (const rmc::sim::ScenarioError& e) {
-    for (const std::string& line : e.errors()) errors.push_back(options.scenario + ": " + line);
-  } catch (const std::exception& e) {
-    errors.push_back(options.scenario + ": " + e.what());
+  setup.from_scenario = !options.scenario.empty();
+  setup.config_file = setup.from_scenario ? options.scenario : options.robot_file;
+  bool robot_loaded = false;
+  if (options.scenario.empty() == options.robot_file.empty()) {
+    errors.push_back(options.scenario.empty()
+                         ? std::string("expected a scenario file or --robot FILE (a robot file), got neither")
+                         : "a scenario file and --robot " + options.robot_file + ": give one of them");
+  } else if (loaded) {
+    setup.robot_config = *loaded;
+    robot_loaded = true;
+  } else {
+    try {
+      // A scenario's plant is the sim driver's (the bridge hands it the file); the services read the robot only.
+      setup.robot_config = rmc::robot::loadRobotFile(setup.config_file, rmc::robot::RobotOptions{options.sets, {}});
+      robot_loaded = true;
+    } catch (const rmc::config::ConfigError& e) {
+      for (const std::string& line : e.errors()) errors.push_back(setup.config_file + ": " + line);
+    } catch (const std::exception& e) {
+      errors.push_back(setup.config_file + ": " + e.what());
+    }
   }
 
   setup.config = YAML::Node(YAML::NodeType::Map);
@@ -280,23 +297,28 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   if (!valid_backend) errors.push_back("--dds: unknown transport \"" + backend + "\", expected one of " + names);
   if (domain < 0 || domain > 232) errors.push_back("--domain: expected 0..232, got " + std::to_string(domain));
 
-  if (errors.empty()) {
-    setup.robot = setup.scenario.controller_model.robot_name;
+  if (errors.empty() && robot_loaded) {
+    setup.robot = setup.robot_config.controller_model.robot_name;
     if (std::string e = tr::checkName("robot name (URDF <robot name>)", setup.robot); !e.empty()) errors.push_back(e);
-    if (setup.scenario.controller_model.dof() > static_cast<int>(tr::kMaxDof))
-      errors.push_back(options.scenario + ": robot: " + std::to_string(setup.scenario.controller_model.dof()) +
+    if (setup.robot_config.controller_model.dof() > static_cast<int>(tr::kMaxDof))
+      errors.push_back(setup.config_file + ": robot: " + std::to_string(setup.robot_config.controller_model.dof()) +
                        " joints, the DDS messages carry at most " + std::to_string(tr::kMaxDof));
-    setup.period_s = 1.0 / setup.scenario.rate_hz;
-    setup.steps = setup.scenario.steps();
+    setup.period_s = 1.0 / setup.robot_config.rate_hz;
+    setup.steps = setup.robot_config.steps();
     // --duration: checked here with every other problem (rmc launch reports them all at once).
     const bool duration_given = options.duration_s >= 0 || !std::isfinite(options.duration_s);
     if (duration_given && !(std::isfinite(options.duration_s) && options.duration_s > 0 && options.duration_s <= 1e9))
       errors.push_back("--duration " + std::to_string(options.duration_s) + ": expected a finite time > 0 s");
     else if (duration_given)
-      setup.steps = std::lround(options.duration_s * setup.scenario.rate_hz);
+      setup.steps = std::lround(options.duration_s * setup.robot_config.rate_hz);
     // The bound every run obeys (the recorder's kMaxRunSteps, the bridge's per-step latency record).
     constexpr long kMaxSteps = 10'000'000;
-    if (setup.steps < 1 || setup.steps > kMaxSteps)
+    if (!duration_given && setup.robot_config.duration_s <= 0.0) {
+      // A robot file without duration_s: real time runs until stopped; lockstep needs a length.
+      if (setup.mode == tr::Mode::kLockstep)
+        errors.push_back(setup.config_file + ": duration_s: a lockstep run needs a length (duration_s or --duration)");
+      setup.steps = kRunUntilStopped;
+    } else if (setup.steps < 1 || setup.steps > kMaxSteps)
       errors.push_back("the run: duration x rate_hz is " + std::to_string(setup.steps) + " steps: expected " +
                        (setup.steps < 1 ? std::string("at least 1 step") : "at most " + std::to_string(kMaxSteps) + " steps per run") +
                        " (--duration, duration_s, rate_hz)");
@@ -305,7 +327,7 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
     if (transport && transport.IsMap() && transport["qos"])
       tr::applyQosOverrides(setup.qos, transport["qos"], config_name + ": transport.qos", errors);
   }
-  if (validate_section && setup.scenario.scheme) validate_section(setup, errors);
+  if (validate_section && setup.robot_config.scheme) validate_section(setup, errors);
   if (!errors.empty()) {
     std::string text;
     for (const std::string& e : errors) text += (text.empty() ? "" : "\n") + e;
@@ -318,7 +340,7 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
   setup.participant.loopback_only = loopback;
   setup.participant.fastdds_shared_memory = shared_memory;
 
-  std::uint64_t hash = fnv1a(readFile(options.scenario));
+  std::uint64_t hash = fnv1a(readFile(setup.config_file));
   for (const std::string& s : options.sets) hash = fnv1a(s, fnv1a("\n", hash));
   if (options.duration_s >= 0) hash = fnv1a(std::to_string(setup.steps), hash);
   setup.config_hash = hash;
@@ -409,7 +431,7 @@ void StatusReporter::reject(std::string_view why) {
 
 bool takeJointState(tr::Subscriber<tr::TopicId::kJointState>& subscriber, const ServiceSetup& setup,
                     StatusReporter& status, tr::JointState& scratch, tr::JointState& state, bool one) {
-  const std::size_t dof = static_cast<std::size_t>(setup.scenario.controller_model.dof());
+  const std::size_t dof = static_cast<std::size_t>(setup.robot_config.controller_model.dof());
   std::string why;
   bool got = false;
   while (subscriber.take(scratch)) {

@@ -12,12 +12,13 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "rmc/rt/realtime.hpp"
-#include "rmc/sim/scenario.hpp"
+#include "rmc/robot/robot_config.hpp"
 #include "rmc/transport/qos.hpp"
 #include "rmc/transport/transport.hpp"
 
@@ -31,8 +32,9 @@ namespace tr = rmc::transport;
 
 // Flags every service accepts.
 struct CommonOptions {
-  std::string scenario;               // positional: the scenario file (robot, plant, trajectory, scheme, gains)
-  std::vector<std::string> sets;      // --set key=value overrides of the scenario
+  std::string scenario;               // positional: a scenario file (its robot sections are read, never its plant)
+  std::string robot_file;             // --robot FILE: a robot file instead (docs/robot.md); one of the two
+  std::vector<std::string> sets;      // --set key=value overrides of the scenario or robot file
   std::string config;                 // --config deployment file (transport, QoS, per-service sections)
   std::string dds;                    // --dds fastdds|cyclonedds|inprocess
   int domain = -1;                    // --domain
@@ -59,7 +61,9 @@ void addCommonOptions(CLI::App& app, CommonOptions& options);
 struct ServiceSetup {
   std::uint8_t role = 0;
   std::string instance;               // --name or the role name
-  rmc::sim::Scenario scenario;
+  rmc::robot::RobotConfig robot_config;  // the robot file's, or the scenario's robot sections (no plant)
+  std::string config_file;            // the scenario or robot file it came from (messages, the sim driver)
+  bool from_scenario = false;         // config_file is a scenario (else a robot file)
   std::string robot;                  // topic prefix: the URDF's robot name
   tr::Mode mode = tr::Mode::kRealTime;
   bool with_recorder = false;
@@ -71,16 +75,22 @@ struct ServiceSetup {
   YAML::Node section;                 // the service's own section (config[role name])
   std::string security_enclave;       // the enclave when DDS Security is on (empty: off)
   std::uint64_t config_hash = 0;      // FNV-1a of scenario file text + overrides (lockstep: all must agree)
-  double period_s = 1e-3;             // 1.0 / scenario.rate_hz
-  long steps = 0;                     // scenario.steps() (or --duration)
+  double period_s = 1e-3;             // 1.0 / rate_hz
+  long steps = 0;                     // duration_s x rate_hz (or --duration); kRunUntilStopped when neither is given
 };
+
+// Real time without a run length (a robot file without duration_s, no --duration): until SIGINT / SIGTERM.
+inline constexpr long kRunUntilStopped = std::numeric_limits<long>::max();
 
 // Loads and validates everything; throws std::runtime_error with every problem (one per line), naming the
 // file and key. `validate_section` (optional) checks the service's own config section and appends its errors,
 // so that one run reports the problems of the scenario, the transport and the section together.
 using SectionValidator = std::function<void(const ServiceSetup& setup, std::vector<std::string>& errors)>;
+// `loaded`: the robot configuration already loaded from options.scenario (rmc launch loads the whole scenario once
+// for its recorder); else it is loaded here.
 ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
-                              const SectionValidator& validate_section = {});
+                              const SectionValidator& validate_section = {},
+                              const rmc::robot::RobotConfig* loaded = nullptr);
 
 // The real-time set-up of a service (rmc/rt/realtime.hpp): SCHED_FIFO at --rt-priority (env RMC_RT_PRIORITY),
 // mlockall, --cpu affinity (env RMC_CPUS). Called before the participant exists, so the vendors' threads inherit

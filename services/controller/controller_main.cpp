@@ -38,7 +38,7 @@ class ControllerService {
     setpoint_sub_ = kit_.subscribe<tr::TopicId::kSetpoint>(setup.qos[tr::TopicId::kSetpoint], [this] { onSetpoint(); });
     estimate_sub_ = kit_.subscribe<tr::TopicId::kEstimate>(setup.qos[tr::TopicId::kEstimate], [this] { onEstimate(); });
     parameters_ = std::make_unique<LiveParameterEndpoint>(
-        kit_, setup.scenario.controller_model,
+        kit_, setup.robot_config.controller_model,
         LiveParameterEndpoint::Core{
             [this]() -> const rmc::control::SchemeDefinition& { return core_.scheme(); },
             [this]() -> const rmc::control::ParameterValues& { return core_.gains(); },
@@ -84,18 +84,18 @@ class ControllerService {
   static rmc::core::ControllerCoreConfig coreConfig(const ServiceSetup& setup, int strength,
                                                     const rmc::control::SchemeDefinition* scheme) {
     rmc::core::ControllerCoreConfig c;
-    c.model = &setup.scenario.controller_model;
-    c.scheme = setup.scenario.scheme;
-    c.gains = setup.scenario.gains;
-    if (scheme && scheme != setup.scenario.scheme) {
+    c.model = &setup.robot_config.controller_model;
+    c.scheme = setup.robot_config.scheme;
+    c.gains = setup.robot_config.gains;
+    if (scheme && scheme != setup.robot_config.scheme) {
       // Another scheme than the scenario's (a hot standby behind the primary): its default gains.
       std::vector<std::string> errors;
       c.scheme = scheme;
-      c.gains = rmc::control::resolveParameters(scheme->parameters, {}, setup.scenario.controller_model, "controller",
+      c.gains = rmc::control::resolveParameters(scheme->parameters, {}, setup.robot_config.controller_model, "controller",
                                                 errors);
       if (!errors.empty()) throw std::runtime_error("--scheme " + scheme->id + ": " + errors.front());
     }
-    c.initial_estimate = setup.scenario.initial_estimate;
+    c.initial_estimate = setup.robot_config.initial_estimate;
     c.lockstep = setup.mode == tr::Mode::kLockstep;
     c.robot = setup.robot;
     c.instance = setup.instance;

@@ -29,7 +29,7 @@ class EstimatorService {
     state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
     setpoint_sub_ = kit_.subscribe<tr::TopicId::kSetpoint>(setup.qos[tr::TopicId::kSetpoint], [this] { onSetpoint(); });
     parameters_ = std::make_unique<LiveParameterEndpoint>(
-        kit_, setup.scenario.controller_model,
+        kit_, setup.robot_config.controller_model,
         LiveParameterEndpoint::Core{
             [this]() -> const rmc::control::SchemeDefinition& { return core_.scheme(); },
             [this]() -> const rmc::control::ParameterValues& { return core_.gains(); },
@@ -58,7 +58,7 @@ class EstimatorService {
               "waiting for joint_state, setpoint and the estimate's readers"))
         return kit_.shutdown(0);
     }
-    kit_.status().setState(tr::service_state::kRunning, "running " + setup.scenario.scheme->id + " estimation law");
+    kit_.status().setState(tr::service_state::kRunning, "running " + setup.robot_config.scheme->id + " estimation law");
     kit_.enableCallbacks();
     {
       const std::lock_guard lock(kit_.mutex());
@@ -74,10 +74,10 @@ class EstimatorService {
  private:
   static rmc::core::EstimatorCoreConfig coreConfig(const ServiceSetup& setup) {
     rmc::core::EstimatorCoreConfig c;
-    c.model = &setup.scenario.controller_model;
-    c.scheme = setup.scenario.scheme;
-    c.gains = setup.scenario.gains;
-    c.initial_estimate = setup.scenario.initial_estimate;
+    c.model = &setup.robot_config.controller_model;
+    c.scheme = setup.robot_config.scheme;
+    c.gains = setup.robot_config.gains;
+    c.initial_estimate = setup.robot_config.initial_estimate;
     c.lockstep = setup.mode == tr::Mode::kLockstep;
     c.robot = setup.robot;
     c.period_s = setup.period_s;

@@ -60,8 +60,42 @@ void appendSupervisorColumns(Record& record, const tr::JointState& next, int n) 
 
 }  // namespace
 
+RecorderSetup makeRecorderSetup(const CommonOptions& options) {
+  RecorderSetup setup;
+  std::vector<std::string> errors;
+  bool loaded = false;
+  if (options.scenario.empty()) {
+    errors.push_back("the recorder needs a scenario (its plant is the truth of the record's V column); --robot " +
+                     options.robot_file + " is a robot file without a plant");
+  } else {
+    try {
+      setup.scenario = rmc::sim::loadScenarioFile(options.scenario, rmc::sim::ScenarioOptions{options.sets, {}});
+      loaded = true;
+    } catch (const rmc::sim::ScenarioError& e) {
+      for (const std::string& line : e.errors()) errors.push_back(options.scenario + ": " + line);
+    } catch (const std::exception& e) {
+      errors.push_back(options.scenario + ": " + e.what());
+    }
+  }
+  try {
+    static_cast<ServiceSetup&>(setup) =
+        makeServiceSetup(options, tr::role::kRecorder, {}, loaded ? &setup.scenario : nullptr);
+  } catch (const std::exception& e) {
+    // Every problem once: the robot's are in both lists when the scenario did not load.
+    std::istringstream lines(e.what());
+    for (std::string line; std::getline(lines, line);)
+      if (std::find(errors.begin(), errors.end(), line) == errors.end()) errors.push_back(line);
+  }
+  if (!errors.empty()) {
+    std::string text;
+    for (const std::string& e : errors) text += (text.empty() ? "" : "\n") + e;
+    throw std::runtime_error(text);
+  }
+  return setup;
+}
+
 std::string checkRunBounds(const ServiceSetup& setup, const std::string& duration_source) {
-  const double rate = setup.scenario.rate_hz;
+  const double rate = setup.robot_config.rate_hz;
   const std::string run = "the run: " + duration_source + " at rate_hz " + numberText(rate) + " Hz is " +
                           std::to_string(setup.steps) + " steps";
   if (setup.steps < 1)
@@ -112,11 +146,11 @@ struct RecordAssembler::Shadow {
   tr::Estimate previous_estimate;  // the estimate of step head-1 (its slot may be reused already)
   std::int64_t previous_estimate_step = -2;
   rmc::control::Estimate last_estimate;  // the newest estimate up to the row's step (NaN before the first)
-  explicit Shadow(const ServiceSetup& setup)
+  explicit Shadow(const RecorderSetup& setup)
       : phi_true(rmc::sim::truePlantParameters(setup.scenario)), truth_data(setup.scenario.plant_model) {}
 };
 
-RecordAssembler::RecordAssembler(const ServiceSetup& setup, std::ostream* csv, RecorderOptions options)
+RecordAssembler::RecordAssembler(const RecorderSetup& setup, std::ostream* csv, RecorderOptions options)
     : setup_(setup),
       csv_(csv),
       options_(std::move(options)),
@@ -469,7 +503,7 @@ tr::QosProfile recorderQos(const ServiceSetup& setup, tr::TopicId topic) {
 }  // namespace
 
 Recorder::Recorder(tr::Participant& participant,
-                   const ServiceSetup& setup,
+                   const RecorderSetup& setup,
                    std::ostream* csv,
                    RecorderOptions options)
     : setup_(setup),

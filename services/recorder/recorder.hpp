@@ -40,8 +40,18 @@
 #include "common/service.hpp"
 #include "rmc/sim/closed_loop.hpp"
 #include "rmc/sim/run_record_csv.hpp"
+#include "rmc/sim/scenario.hpp"
 
 namespace rmc::services {
+
+// The recorder's setup: a service's (the scenario's robot sections) plus the whole scenario, whose plant is the
+// truth the run record's V column is computed against (only `rmc launch`'s recorder and rmc sim have it).
+struct RecorderSetup : ServiceSetup {
+  rmc::sim::Scenario scenario;
+};
+// Loads the scenario once (options.scenario; a robot file has no plant to record against) and the service setup
+// from it; throws std::runtime_error with every problem, one per line.
+RecorderSetup makeRecorderSetup(const CommonOptions& options);
 
 // Bounds of a distributed run (`rmc launch`, the recorder): the work per run is bounded, and what exceeds
 // it is refused before anything starts.
@@ -76,7 +86,7 @@ struct SupervisorChange {
 // `csv` (may be null: summary only) receives the header and every row; it must outlive the assembler.
 class RecordAssembler {
  public:
-  RecordAssembler(const ServiceSetup& setup, std::ostream* csv, RecorderOptions options = {});
+  RecordAssembler(const RecorderSetup& setup, std::ostream* csv, RecorderOptions options = {});
   ~RecordAssembler();
   RecordAssembler(const RecordAssembler&) = delete;
   RecordAssembler& operator=(const RecordAssembler&) = delete;
@@ -113,7 +123,7 @@ class RecordAssembler {
   void writeRow(std::int64_t k, const Slot& slot, const Slot& next, double lyapunov);
   void flushChunk();
 
-  const ServiceSetup& setup_;
+  const RecorderSetup& setup_;
   std::ostream* csv_;
   RecorderOptions options_;
   int n_ = 0;
@@ -142,7 +152,7 @@ class RecordAssembler {
 class Recorder {
  public:
   Recorder(tr::Participant& participant,
-           const ServiceSetup& setup,
+           const RecorderSetup& setup,
            std::ostream* csv = nullptr,
            RecorderOptions options = {});
   ~Recorder();
@@ -160,7 +170,7 @@ class Recorder {
   void finish();
 
  private:
-  const ServiceSetup& setup_;
+  const RecorderSetup& setup_;
   StatusReporter status_;
   tr::Subscriber<tr::TopicId::kJointState> state_sub_;
   tr::Subscriber<tr::TopicId::kSetpoint> setpoint_sub_;

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <set>
 
-#include "rmc/sim/trajectory.hpp"
+#include "rmc/trajectory/trajectory.hpp"
 
 namespace rmc::services::ros2_mirror {
 
@@ -233,7 +233,7 @@ std::string planTrajectory(const ros2::JointTrajectory& t, const rmc::dynamics::
              " s (the first > 0: rmc starts from the current setpoint), got " + number(tfs, 3) + " s";
     Eigen::VectorXd target(static_cast<Eigen::Index>(n));
     for (std::size_t c = 0; c < n; ++c) target[static_cast<Eigen::Index>(index[c])] = point.positions[c];
-    if (std::string e = rmc::sim::checkWithinJointLimits(model, target, (where + ".positions").c_str()); !e.empty())
+    if (std::string e = rmc::trajectory::checkWithinJointLimits(model, target, (where + ".positions").c_str()); !e.empty())
       return e;
     tr::Goal g;
     g.robot.assign(robot);

@@ -61,7 +61,7 @@ class MirrorService {
         event_sub_(*participant_, setup.robot, setup.qos[tr::TopicId::kSafetyEvent]),
         goal_pub_(*participant_, setup.robot, setup.qos[tr::TopicId::kGoal]),
         board_(*participant_, setup.robot, setup.qos[tr::TopicId::kStatus]),
-        encoder_(setup.scenario.controller_model.joint_names),
+        encoder_(setup.robot_config.controller_model.joint_names),
         topics_(mirror::ros2Topics(setup.robot)) {
     tr::ParticipantOptions ros_options = setup.participant;
     ros_options.backend = ros_dds.empty() ? setup.participant.backend : ros_dds;
@@ -181,7 +181,7 @@ class MirrorService {
         continue;
       }
       mirror::TrajectoryPlan plan;
-      why = mirror::planTrajectory(t, setup_.scenario.controller_model, setup_.robot, issuer_, next_goal_id_, now, plan);
+      why = mirror::planTrajectory(t, setup_.robot_config.controller_model, setup_.robot, issuer_, next_goal_id_, now, plan);
       if (!why.empty()) {
         refuse("refused: " + why);
         continue;
@@ -239,7 +239,7 @@ class MirrorService {
     in.have_event = have_event_;
     in.last_event = last_event_;
     in.loop = stats_.stats(now);
-    in.rate_hz = setup_.scenario.rate_hz;
+    in.rate_hz = setup_.robot_config.rate_hz;
     in.goal_status = goal_text_;
     in.goal_error = goal_error_;
     in.now_ns = now;

@@ -25,7 +25,7 @@ class TrajectoryService {
         core_(coreConfig(setup)),
         setpoint_pub_(kit_.participant(), setup.robot, setup.qos[tr::TopicId::kSetpoint]) {
     // setpoint readers: controller, estimator (if the scheme has one), recorder (rmc launch)
-    expected_readers_ = 1 + (setup.scenario.scheme->make_estimation_law ? 1 : 0) + (setup.with_recorder ? 1 : 0);
+    expected_readers_ = 1 + (setup.robot_config.scheme->make_estimation_law ? 1 : 0) + (setup.with_recorder ? 1 : 0);
     state_sub_ = kit_.subscribe<tr::TopicId::kJointState>(setup.qos[tr::TopicId::kJointState], [this] { onState(); });
     goal_sub_ = kit_.subscribe<tr::TopicId::kGoal>(setup.qos[tr::TopicId::kGoal], [this] { onGoals(); });
     parameters_ = std::make_unique<TrajectoryParameters>(kit_, core_);
@@ -50,14 +50,16 @@ class TrajectoryService {
 
  private:
   static rmc::core::TrajectoryCoreConfig coreConfig(const ServiceSetup& setup) {
-    const auto& scenario = setup.scenario;
+    const auto& scenario = setup.robot_config;
     rmc::core::TrajectoryCoreConfig c;
     c.model = &scenario.controller_model;
+    // The configured trajectory starts at the position of the bridge's first joint_state (in lockstep the sim
+    // driver's plant.initial_q, bit for bit: the run equals rmc sim's); without one the robot is held there.
+    c.has_initial = scenario.has_trajectory;
     c.initial = scenario.trajectory;
-    c.initial_start = scenario.initial_q;
-    // Goals respect the limits of the configured trajectory (URDF velocities, trajectory.max_acceleration).
+    // Goals respect the limits of the trajectory section (URDF velocities, trajectory.max_acceleration).
     c.limits = scenario.trajectory.limits.velocity.size() ? scenario.trajectory.limits
-                                                          : rmc::sim::trajectoryLimits(scenario.controller_model);
+                                                          : rmc::trajectory::trajectoryLimits(scenario.controller_model);
     c.lockstep = setup.mode == tr::Mode::kLockstep;
     c.robot = setup.robot;
     c.period_s = setup.period_s;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "rmc/bridge/driver.hpp"
+#include "rmc/bridge/sim_driver_options.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/bridge/safety_supervisor.hpp"
 #include "rmc/control/scheme.hpp"
@@ -112,19 +113,17 @@ TEST(SimDriver, BadScenarioIsInvalidConfigNamingTheFile) {
       rmc::dynamics::buildModelFromUrdfFile(std::string(RMC_SOURCE_DIR) + "/config/robots/planar2.urdf");
   DriverConfig config;
   config.model = &model;
-  config.scenario_path = "/tmp/rmc-no-such-dir/missing_scenario.yaml";
+  config.options_yaml = rmc::bridge::simDriverOptions("/tmp/rmc-no-such-dir/missing_scenario.yaml");
   EXPECT_EQ(driver->configure(config), DriverStatus::kInvalidConfig);
   EXPECT_NE(driver->lastError().find("missing_scenario.yaml"), std::string::npos) << driver->lastError();
   EXPECT_EQ(driver->activate(), DriverStatus::kNotReady);
   EXPECT_EQ(driver->deactivate(), DriverStatus::kOk);   // safe in any state
 
   // A bad override: the scenario's own message (key path) comes through.
-  config.scenario_path = kScenarios + "planar2_pd.yaml";
-  config.scenario_overrides = {"rate_hz=-5"};
+  config.options_yaml = rmc::bridge::simDriverOptions(kScenarios + "planar2_pd.yaml", {"rate_hz=-5"});
   EXPECT_EQ(driver->configure(config), DriverStatus::kInvalidConfig);
   EXPECT_NE(driver->lastError().find("rate_hz"), std::string::npos) << driver->lastError();
 
-  config.scenario_overrides.clear();
   config.model = nullptr;
   EXPECT_EQ(driver->configure(config), DriverStatus::kInvalidConfig);
   EXPECT_EQ(std::string(rmc::bridge::toString(DriverStatus::kInvalidConfig)), "invalid configuration");
@@ -136,7 +135,7 @@ TEST(SimDriver, ModelMismatchIsInvalidConfigNamingTheJoint) {
       rmc::dynamics::buildModelFromUrdfFile(std::string(RMC_SOURCE_DIR) + "/config/robots/panda.urdf");
   DriverConfig config;
   config.model = &panda;
-  config.scenario_path = kScenarios + "planar2_pd.yaml";
+  config.options_yaml = rmc::bridge::simDriverOptions(kScenarios + "planar2_pd.yaml");
   EXPECT_EQ(driver->configure(config), DriverStatus::kInvalidConfig);
   EXPECT_NE(driver->lastError().find("has 2 joints"), std::string::npos) << driver->lastError();
 
@@ -154,7 +153,7 @@ TEST(SimDriver, LifecycleAndWriteSizeCheck) {
   const rmc::sim::Scenario scenario = rmc::sim::loadScenarioFile(kScenarios + "planar2_pd.yaml");
   DriverConfig config;
   config.model = &scenario.controller_model;
-  config.scenario_path = kScenarios + "planar2_pd.yaml";
+  config.options_yaml = rmc::bridge::simDriverOptions(kScenarios + "planar2_pd.yaml");
   DriverState state;
   sizeState(state, 2);
   EXPECT_EQ(driver->read(state), DriverStatus::kNotReady);
@@ -191,8 +190,7 @@ TEST(SimDriver, BitIdenticalToMakePlantUnderTheSameTorques) {
   DriverConfig config;
   config.model = &scenario.controller_model;
   config.period_s = 1.0 / scenario.rate_hz;
-  config.scenario_path = path;
-  config.scenario_overrides = overrides;
+  config.options_yaml = rmc::bridge::simDriverOptions(path, overrides);
   ASSERT_EQ(driver->configure(config), DriverStatus::kOk) << driver->lastError();
   ASSERT_EQ(driver->activate(), DriverStatus::kOk);
   DriverState state;
@@ -240,8 +238,7 @@ void expectReproducesRunScenario(const std::string& scenario_name) {
   DriverConfig config;
   config.model = &model;
   config.period_s = 1.0 / scenario.rate_hz;
-  config.scenario_path = path;
-  config.scenario_overrides = options.overrides;
+  config.options_yaml = rmc::bridge::simDriverOptions(path, options.overrides);
   ASSERT_EQ(driver->configure(config), DriverStatus::kOk) << driver->lastError();
   ASSERT_EQ(driver->activate(), DriverStatus::kOk);
 

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "rmc/bridge/driver_loader.hpp"
+#include "rmc/bridge/sim_driver_options.hpp"
 #include "rmc/safety/safety_supervisor.hpp"
 #include "rmc/dynamics/gravity.hpp"
 #include "rmc/dynamics/inertial_parameters.hpp"
@@ -167,7 +168,7 @@ TEST(BridgeAllocation, SimDriverReadWriteDoNotAllocate) {
   rmc::bridge::DriverConfig config;
   config.model = &scenario.controller_model;
   config.period_s = 1.0 / scenario.rate_hz;
-  config.scenario_path = path;
+  config.options_yaml = rmc::bridge::simDriverOptions(path);
   const long before_configure = rmc::test::heapAllocations();
   ASSERT_EQ(driver->configure(config), rmc::bridge::DriverStatus::kOk) << driver->lastError();
   // The plugin's own mallocs are counted too (it resolves malloc to this executable's replacement).

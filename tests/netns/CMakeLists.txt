@@ -2,7 +2,7 @@
 # "workstation" namespace, joined by a veth pair (tests/netns/README.md). They need root (CAP_NET_ADMIN) and
 # skip with exit code 77 and the reason otherwise. Real-time tests run alone (RUN_SERIAL).
 add_executable(rmc_netns_probe netns_probe.cpp)
-target_link_libraries(rmc_netns_probe PRIVATE rmc_service_common rmc_warnings)
+target_link_libraries(rmc_netns_probe PRIVATE rmc_recorder rmc_warnings)
 
 set(RMC_NETNS_ENV
   "RMC=$<TARGET_FILE:rmc>"

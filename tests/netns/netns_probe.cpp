@@ -52,7 +52,7 @@ std::string csvText(std::string_view s) {
 int record(const svc::CommonOptions& common, const std::string& out, double timeout_s) {
   svc::CommonOptions options = common;
   options.name = "recorder";
-  svc::ServiceSetup setup = svc::makeServiceSetup(options, tr::role::kRecorder);
+  svc::RecorderSetup setup = svc::makeRecorderSetup(options);
   svc::makeLogger("netns-recorder", options.log_level);
   auto participant = tr::makeParticipant(setup.participant);
   std::ofstream csv(out);
@@ -110,7 +110,7 @@ int monitor(const svc::CommonOptions& common, const std::string& dir) {
   status_qos.depth = 64;
   tr::Subscriber<tr::TopicId::kStatus> statuses(*participant, setup.robot, status_qos);
   tr::Subscriber<tr::TopicId::kSafetyEvent> events(*participant, setup.robot, setup.qos[tr::TopicId::kSafetyEvent]);
-  const int n = setup.scenario.controller_model.dof();
+  const int n = setup.robot_config.controller_model.dof();
   std::ofstream f_states(dir + "/states.csv"), f_setpoints(dir + "/setpoints.csv"), f_commands(dir + "/commands.csv"),
       f_events(dir + "/events.csv"), f_status(dir + "/status.csv");
   f_states << "recv_ns,session,step,supervisor,clamped";

@@ -29,7 +29,7 @@ const std::string kScenarios = std::string(RMC_SOURCE_DIR) + "/config/scenarios/
 constexpr std::uint32_t kSession = 0x1234abcd;
 constexpr std::uint64_t kBridge = 11, kRogue = 99, kTrajectory = 21, kEstimator = 31, kController = 41;
 
-svc::ServiceSetup makeSetup(const std::string& scenario, bool lockstep, double duration_s) {
+svc::RecorderSetup makeSetup(const std::string& scenario, bool lockstep, double duration_s) {
   svc::CommonOptions o;
   o.scenario = kScenarios + scenario;
   o.dds = "inprocess";
@@ -37,14 +37,14 @@ svc::ServiceSetup makeSetup(const std::string& scenario, bool lockstep, double d
   o.realtime = !lockstep;
   o.duration_s = duration_s;
   o.name = "recorder";
-  return svc::makeServiceSetup(o, tr::role::kRecorder);
+  return svc::makeRecorderSetup(o);
 }
 
-int dof(const svc::ServiceSetup& s) {
+int dof(const svc::RecorderSetup& s) {
   return s.scenario.controller_model.dof();
 }
 
-tr::JointState state(const svc::ServiceSetup& s,
+tr::JointState state(const svc::RecorderSetup& s,
                      std::int64_t k,
                      std::uint8_t supervisor = tr::supervisor::kActive) {
   tr::JointState m{};
@@ -66,7 +66,7 @@ tr::JointState state(const svc::ServiceSetup& s,
   return m;
 }
 
-tr::Setpoint setpoint(const svc::ServiceSetup& s, std::int64_t k) {
+tr::Setpoint setpoint(const svc::RecorderSetup& s, std::int64_t k) {
   tr::Setpoint m{};
   m.robot.assign(s.robot);
   m.session = kSession;
@@ -80,7 +80,7 @@ tr::Setpoint setpoint(const svc::ServiceSetup& s, std::int64_t k) {
   return m;
 }
 
-tr::Estimate estimate(const svc::ServiceSetup& s, std::int64_t k) {
+tr::Estimate estimate(const svc::RecorderSetup& s, std::int64_t k) {
   tr::Estimate m{};
   m.robot.assign(s.robot);
   m.session = kSession;
@@ -92,7 +92,7 @@ tr::Estimate estimate(const svc::ServiceSetup& s, std::int64_t k) {
   return m;
 }
 
-tr::TorqueCommand command(const svc::ServiceSetup& s,
+tr::TorqueCommand command(const svc::RecorderSetup& s,
                           std::int64_t k,
                           const char* id = "controller",
                           std::int32_t strength = 100,
@@ -142,7 +142,7 @@ Csv parse(const std::string& text) {
 }
 
 TEST(RecordAssembler, RecordsOnlyValidatedSamplesOfTheFollowedBridge) {
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.02);  // 20 steps, no estimator
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.02);  // 20 steps, no estimator
   std::ostringstream out;
   svc::RecordAssembler a(s, &out);
   for (std::int64_t k = 0; k <= s.steps; ++k) {
@@ -176,7 +176,7 @@ TEST(RecordAssembler, RecordsOnlyValidatedSamplesOfTheFollowedBridge) {
 }
 
 TEST(RecordAssembler, SamplesOfAnotherSessionOrRobotAreRefused) {
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.005);
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.005);
   std::ostringstream out;
   svc::RecordAssembler a(s, &out);
   // A setpoint of an earlier bridge session arrives before the first joint_state: kept by step, then dropped.
@@ -208,7 +208,7 @@ TEST(RecordAssembler, SamplesOfAnotherSessionOrRobotAreRefused) {
 TEST(RecordAssembler, RealTimeRowsGoOnForEveryBridgeStepAfterTheControllerStops) {
   // planar2 adaptive: with an estimator. The controller "dies" after step 39, the estimator after step 59,
   // the trajectory generator after step 79; the bridge goes on (STOPPING, then HOLD) to the end of its run.
-  const svc::ServiceSetup s = makeSetup("planar2_adaptive_slotine_li.yaml", false, 0.2);  // 200 steps
+  const svc::RecorderSetup s = makeSetup("planar2_adaptive_slotine_li.yaml", false, 0.2);  // 200 steps
   std::ostringstream out;
   svc::RecordAssembler a(s, &out);
   for (std::int64_t k = 0; k < s.steps; ++k) {  // real time: no joint_state after the last step
@@ -255,7 +255,7 @@ TEST(RecordAssembler, RealTimeRowsGoOnForEveryBridgeStepAfterTheControllerStops)
 TEST(RecordAssembler, TheWindowIsBoundedRowsLeaveItWhileTheRunGoesOn) {
   // Real time, nothing but joint_states (every service dead from the start): rows cannot complete, and leave
   // the window when newer steps need their slots. 100 000 steps through a window of 64.
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", false, 100.0);
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", false, 100.0);
   std::ostringstream out;
   svc::RecorderOptions options;
   options.window_steps = 64;
@@ -271,7 +271,7 @@ TEST(RecordAssembler, TheWindowIsBoundedRowsLeaveItWhileTheRunGoesOn) {
 }
 
 TEST(RecordAssembler, ChunkedCsvIsTheSameTextAsOneChunkWithOneHeader) {
-  const svc::ServiceSetup s = makeSetup("planar2_adaptive_slotine_li.yaml", true, 0.05);
+  const svc::RecorderSetup s = makeSetup("planar2_adaptive_slotine_li.yaml", true, 0.05);
   auto run = [&](std::size_t chunk_rows) {
     std::ostringstream out;
     svc::RecorderOptions options;
@@ -298,7 +298,7 @@ TEST(RecordAssembler, ChunkedCsvIsTheSameTextAsOneChunkWithOneHeader) {
 }
 
 TEST(RecordAssembler, InputsArrivingBeforeTheirStateAndOutOfOrderAreKept) {
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.01);
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.01);
   std::ostringstream out;
   svc::RecordAssembler a(s, &out);
   // Everything but the joint_states first (newest step first), then the joint_states.
@@ -314,7 +314,7 @@ TEST(RecordAssembler, InputsArrivingBeforeTheirStateAndOutOfOrderAreKept) {
 }
 
 TEST(RecordAssembler, LockstepIncompleteNamesTheFirstMissingSample) {
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.02);
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.02);
   std::ostringstream out;
   svc::RecordAssembler a(s, &out);
   for (std::int64_t k = 0; k <= s.steps; ++k) {
@@ -330,7 +330,7 @@ TEST(RecordAssembler, LockstepIncompleteNamesTheFirstMissingSample) {
 }
 
 TEST(RecordAssembler, TheStrongestConfiguredControllerCounts) {
-  const svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.003);
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", true, 0.003);
   std::ostringstream out;
   svc::RecorderOptions options;
   options.controllers = {"controller", "controller-standby-1"};
@@ -354,7 +354,7 @@ TEST(RecordAssembler, TheStrongestConfiguredControllerCounts) {
 }
 
 TEST(RecordAssembler, RunBoundsAreCheckedAndNamed) {
-  svc::ServiceSetup s = makeSetup("planar2_pd_gravity.yaml", false, 1.0);
+  svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", false, 1.0);
   EXPECT_EQ(svc::checkRunBounds(s, "--duration 1"), "");
   s.steps = 0;
   EXPECT_NE(svc::checkRunBounds(s, "--duration 0.0001").find("expected at least 1 step"), std::string::npos);
@@ -364,7 +364,7 @@ TEST(RecordAssembler, RunBoundsAreCheckedAndNamed) {
   EXPECT_NE(too_long.find("at most 10000000 steps"), std::string::npos) << too_long;
   EXPECT_THROW(svc::RecordAssembler(s, nullptr), std::invalid_argument);
   s.steps = 2'000'000;
-  s.scenario.rate_hz = 1e6;  // 2 s at 1 MHz: within the steps, beyond the real-time rate
+  s.robot_config.rate_hz = 1e6;  // 2 s at 1 MHz: within the steps, beyond the real-time rate
   EXPECT_NE(svc::checkRunBounds(s, "--duration 2").find("expected at most 10000 Hz"), std::string::npos);
   s.mode = tr::Mode::kLockstep;
   EXPECT_EQ(svc::checkRunBounds(s, "--duration 2"), "");

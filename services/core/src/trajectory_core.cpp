@@ -9,14 +9,16 @@
 
 namespace rmc::core {
 
-namespace sim = rmc::sim;
+namespace traj = rmc::trajectory;
 
 TrajectoryCore::TrajectoryCore(TrajectoryCoreConfig config) : config_(std::move(config)), bridge_(config_.bridge_timeout_ns) {
   if (!config_.model) throw std::invalid_argument("TrajectoryCore: a model is required");
   n_ = config_.model->dof();
-  trajectory_ = std::make_unique<sim::Trajectory>(config_.initial, config_.initial_start);
-  if (std::string e = sim::checkReference(*trajectory_, *config_.model, config_.limits, "trajectory"); !e.empty())
-    throw std::invalid_argument(e);
+  if (config_.has_initial && config_.initial_start.size() == n_) {
+    trajectory_ = std::make_unique<traj::Trajectory>(config_.initial, config_.initial_start);
+    if (std::string e = traj::checkReference(*trajectory_, *config_.model, config_.limits, "trajectory"); !e.empty())
+      throw std::invalid_argument(e);
+  }
   q_d_ = Eigen::VectorXd::Zero(n_);
   qd_d_ = q_d_;
   qdd_d_ = q_d_;
@@ -38,14 +40,37 @@ void TrajectoryCore::setDetail(const char* format, ...) {
 }
 
 void TrajectoryCore::holdMeasured(const char* why) {
-  sim::TrajectorySpec spec;
-  spec.kind = sim::TrajectoryKind::kHold;
+  traj::TrajectorySpec spec;
+  spec.kind = traj::TrajectoryKind::kHold;
   state_.q.copyTo(spec.target);
-  trajectory_ = std::make_unique<sim::Trajectory>(spec, spec.target);
+  trajectory_ = std::make_unique<traj::Trajectory>(spec, spec.target);
   goal_id_ = 0;
   spdlog::warn("{} (step {}): holding the measured position; send a goal to continue", why, state_.step);
   setDetail("%s at step %lld: holding the measured position until a new goal", why,
             static_cast<long long>(state_.step));
+}
+
+void TrajectoryCore::startConfigured() {
+  if (!config_.has_initial) {
+    traj::TrajectorySpec spec;
+    spec.kind = traj::TrajectoryKind::kHold;
+    state_.q.copyTo(spec.target);
+    trajectory_ = std::make_unique<traj::Trajectory>(spec, spec.target);
+    spdlog::info("no configured trajectory: holding the measured position until a goal");
+    return;
+  }
+  Eigen::VectorXd start(n_);
+  state_.q.copyTo(start);
+  std::string e;
+  try {
+    trajectory_ = std::make_unique<traj::Trajectory>(config_.initial, start);
+    e = traj::checkReference(*trajectory_, *config_.model, config_.limits, "trajectory");
+  } catch (const std::exception& error) {
+    e = std::string("trajectory: ") + error.what();
+  }
+  if (e.empty()) return;
+  spdlog::error("the configured trajectory from the measured position is refused: {}", e);
+  holdMeasured("configured trajectory refused");
 }
 
 void TrajectoryCore::produce(std::int64_t step, double t) {
@@ -76,6 +101,7 @@ InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t 
     return InputResult::make(Verdict::kIgnored, "joint_state: step %lld not after %lld", static_cast<long long>(m.step),
                              static_cast<long long>(state_.step));
   state_ = m;
+  if (!trajectory_) startConfigured();
   if (m.session != session_) {
     const bool restarted = session_ != 0;
     session_ = m.session;
@@ -85,7 +111,7 @@ InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t 
     last_supervisor_state_ = m.supervisor_state;
     protective_stops_ = m.protective_stops;
     stopping_seen_ = false;
-    stop_hold_ = rmc::sim::ProtectiveStopHold{};
+    stop_hold_ = traj::ProtectiveStopHold{};
     service_state_ = tr::service_state::kRunning;
     setDetail("following bridge session %08x", session_);
     // Real time, the bridge restarted: the robot is wherever it is now, not at the start, so hold it there.
@@ -146,45 +172,46 @@ InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t /*now_ns*/
   const double start_time = std::max(goal.start_time, last_t_) - (started_ ? time_offset_ : 0.0);
   if (!std::isfinite(start_time) || std::fabs(start_time) > 1e9)
     return refuse("start_time: " + std::to_string(goal.start_time) + " s, expected a finite time within 1e9 s");
+  if (!trajectory_) return refuse("no joint_state from the bridge yet: the robot's position is not known");
   Eigen::VectorXd start(n_), unused_v(n_), unused_a(n_);
   trajectory_->evaluate(start_time, start, unused_v, unused_a);
   if (!goal.start.empty()) goal.start.copyTo(start);
-  sim::TrajectorySpec spec;
+  traj::TrajectorySpec spec;
   spec.start_time_s = start_time;
   switch (goal.kind) {
     case tr::goal_kind::kHold:
-      spec.kind = sim::TrajectoryKind::kHold;
+      spec.kind = traj::TrajectoryKind::kHold;
       goal.target.copyTo(spec.target);
-      if (std::string e = sim::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
+      if (std::string e = traj::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
       break;
     case tr::goal_kind::kQuintic:
-      spec.kind = sim::TrajectoryKind::kQuintic;
+      spec.kind = traj::TrajectoryKind::kQuintic;
       goal.target.copyTo(spec.target);
       spec.duration_s = goal.duration;
       if (!(goal.duration > 0.0) || goal.duration > 1e6)
         return refuse("duration: " + std::to_string(goal.duration) + " s, expected > 0 and <= 1e6 s");
-      if (std::string e = sim::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
-      if (std::string e = sim::checkWithinJointLimits(model, start, "goal start"); !e.empty()) return refuse(e);
+      if (std::string e = traj::checkWithinJointLimits(model, spec.target, "goal target"); !e.empty()) return refuse(e);
+      if (std::string e = traj::checkWithinJointLimits(model, start, "goal start"); !e.empty()) return refuse(e);
       break;
     case tr::goal_kind::kSine:
-      spec.kind = sim::TrajectoryKind::kSine;
+      spec.kind = traj::TrajectoryKind::kSine;
       goal.center.copyTo(spec.center);
       goal.amplitude.copyTo(spec.amplitude);
       goal.frequency.copyTo(spec.frequency_hz);
       break;
   }
-  std::unique_ptr<sim::Trajectory> next;
+  std::unique_ptr<traj::Trajectory> next;
   try {
     spec.respect_limits = true;
     spec.limits = config_.limits;
-    next = std::make_unique<sim::Trajectory>(spec, start);
+    next = std::make_unique<traj::Trajectory>(spec, start);
   } catch (const std::exception& e) {
     return refuse(e.what());
   }
   // Positions, velocities and accelerations finite and within the limits, at all times (a sine is not
   // stretched: an amplitude of 1e-300 at 1e300 Hz has finite positions and an infinite acceleration).
-  if (std::string e = sim::checkReference(*next, model, config_.limits, "goal"); !e.empty()) return refuse(e);
-  for (const sim::TimeScaling& scaling : next->timeScaling()) spdlog::warn("goal {}: {}", goal.goal_id, scaling.message);
+  if (std::string e = traj::checkReference(*next, model, config_.limits, "goal"); !e.empty()) return refuse(e);
+  for (const traj::TimeScaling& scaling : next->timeScaling()) spdlog::warn("goal {}: {}", goal.goal_id, scaling.message);
   trajectory_ = std::move(next);
   goal_id_ = goal.goal_id;
   spdlog::info("goal {} from \"{}\" accepted (kind {}, from t = {:.3f} s)", goal.goal_id, goal.issuer.str(),

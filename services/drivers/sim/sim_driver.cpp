@@ -1,7 +1,11 @@
-// The `sim` driver: the simulated plant of `rmc sim` behind the Driver interface. It builds its plant from the
-// scenario file exactly as `rmc sim` does (rmc::sim::makePlant), so a lockstep bridge run steps the same plant
+// The `sim` driver: the simulated plant of `rmc sim` behind the Driver interface, the only part of the services'
+// deployment that knows a plant. Its options (rmc/bridge/sim_driver_options.hpp) name a scenario; it builds the
+// plant from it exactly as `rmc sim` does (rmc::sim::makePlant), so a lockstep bridge run steps the same plant
 // with the same torques: read() advances it by one period with the torque of the last write().
+#include <yaml-cpp/yaml.h>
+
 #include <exception>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <utility>
@@ -21,31 +25,31 @@ class SimDriver final : public Driver {
     try {
       active_ = false;
       plant_.reset();
+      config_scenario_.clear();
       if (!config.model) return fail(DriverStatus::kInvalidConfig, "sim driver: no model given");
       if (!(config.period_s > 0.0 && config.period_s < 1e300)) {
         return fail(DriverStatus::kInvalidConfig,
                     "sim driver: period_s = " + std::to_string(config.period_s) + ": expected a finite number > 0");
       }
-      if (config.scenario_path.empty()) {
-        return fail(DriverStatus::kInvalidConfig,
-                    "sim driver: no scenario file (the plant is built from it: set the scenario path)");
-      }
       rmc::sim::ScenarioOptions options;
-      options.overrides = config.scenario_overrides;
-      const rmc::sim::Scenario scenario = rmc::sim::loadScenarioFile(config.scenario_path, options);
+      std::string scenario_path;
+      if (std::string e = readOptions(config, scenario_path, options.overrides); !e.empty())
+        return fail(DriverStatus::kInvalidConfig, "sim driver: " + e);
+      config_scenario_ = scenario_path;
+      const rmc::sim::Scenario scenario = rmc::sim::loadScenarioFile(scenario_path, options);
       // The bridge's model and the plant must agree on the joints, in order.
       const rmc::dynamics::Model& plant_model = scenario.plant_model;
       const rmc::dynamics::Model& bridge_model = *config.model;
       if (plant_model.dof() != bridge_model.dof()) {
         return fail(DriverStatus::kInvalidConfig,
-                    "sim driver: scenario " + config.scenario_path + ": the plant (" + plant_model.source + ") has " +
+                    "sim driver: scenario " + config_scenario_ + ": the plant (" + plant_model.source + ") has " +
                         std::to_string(plant_model.dof()) + " joints, the bridge's model (" + bridge_model.source +
                         ") has " + std::to_string(bridge_model.dof()));
       }
       for (std::size_t i = 0; i < plant_model.joint_names.size(); ++i) {
         if (plant_model.joint_names[i] != bridge_model.joint_names[i]) {
           return fail(DriverStatus::kInvalidConfig,
-                      "sim driver: scenario " + config.scenario_path + ": joint " + std::to_string(i) +
+                      "sim driver: scenario " + config_scenario_ + ": joint " + std::to_string(i) +
                           " of the plant is \"" + plant_model.joint_names[i] + "\", of the bridge's model \"" +
                           bridge_model.joint_names[i] + "\"");
         }
@@ -58,11 +62,42 @@ class SimDriver final : public Driver {
     } catch (const std::exception& error) {
       plant_.reset();
       return fail(DriverStatus::kInvalidConfig,
-                  "sim driver: scenario " + config.scenario_path + ": " + std::string(error.what()));
+                  "sim driver: scenario " + config_scenario_ + ": " + std::string(error.what()));
     } catch (...) {
       plant_.reset();
-      return fail(DriverStatus::kInvalidConfig, "sim driver: scenario " + config.scenario_path + ": unknown error");
+      return fail(DriverStatus::kInvalidConfig, "sim driver: scenario " + config_scenario_ + ": unknown error");
     }
+  }
+
+  // options: {scenario: FILE, overrides: [k=v, ...]}; "" or what is wrong.
+  static std::string readOptions(const DriverConfig& config, std::string& scenario,
+                                 std::vector<std::string>& overrides) {
+    const std::string expected =
+        "expected the options {scenario: FILE, overrides: [key=value, ...]} (the scenario whose plant is simulated)";
+    YAML::Node options;
+    try {
+      options = YAML::Load(config.options_yaml.empty() ? "{}" : config.options_yaml);
+    } catch (const YAML::Exception& e) {
+      return "options: not valid YAML (" + std::string(e.what()) + "); " + expected;
+    }
+    if (!options.IsMap()) return "options: " + expected;
+    for (const auto& entry : options) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "?";
+      if (key != "scenario" && key != "overrides") return "options." + key + ": unknown key; " + expected;
+    }
+    if (!options["scenario"] || !options["scenario"].IsScalar() || options["scenario"].Scalar().empty())
+      return "options.scenario: no scenario file (the plant is built from it); " + expected;
+    std::filesystem::path path(options["scenario"].Scalar());
+    if (path.is_relative() && !config.config_directory.empty()) path = std::filesystem::path(config.config_directory) / path;
+    scenario = path.lexically_normal().string();
+    if (const YAML::Node o = options["overrides"]) {
+      if (!o.IsSequence()) return "options.overrides: " + expected;
+      for (const auto& item : o) {
+        if (!item.IsScalar()) return "options.overrides: " + expected;
+        overrides.push_back(item.Scalar());
+      }
+    }
+    return {};
   }
 
   DriverStatus activate() override {
@@ -137,6 +172,7 @@ class SimDriver final : public Driver {
   }
 
   std::optional<rmc::sim::Plant> plant_;
+  std::string config_scenario_;
   Eigen::VectorXd torque_;   // held over the coming period
   double period_s_ = 1e-3;
   bool active_ = false;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rmc/bridge/driver.hpp"
+#include "rmc/bridge/sim_driver_options.hpp"
 #include "rmc/bridge/driver_loader.hpp"
 #include "rmc/dynamics/gravity.hpp"
 #include "rmc/sim/plant.hpp"
@@ -40,8 +41,7 @@ TEST(MujocoSimDriver, StepsTheMujocoPlantOfMakePlantBitForBit) {
   rmc::bridge::DriverConfig config;
   config.model = &scenario.controller_model;
   config.period_s = 1.0 / scenario.rate_hz;
-  config.scenario_path = path;
-  config.scenario_overrides = overrides;
+  config.options_yaml = rmc::bridge::simDriverOptions(path, overrides);
   ASSERT_EQ(driver->configure(config), rmc::bridge::DriverStatus::kOk) << driver->lastError();
   ASSERT_EQ(driver->activate(), rmc::bridge::DriverStatus::kOk);
   const int n = scenario.controller_model.dof();
@@ -72,8 +72,7 @@ TEST(MujocoSimDriver, BadEngineIsAConfigurationErrorNamingTheKey) {
   rmc::bridge::DriverConfig config;
   config.model = &scenario.controller_model;
   config.period_s = 1e-3;
-  config.scenario_path = path;
-  config.scenario_overrides = {"plant.engine=physx"};
+  config.options_yaml = rmc::bridge::simDriverOptions(path, {"plant.engine=physx"});
   EXPECT_EQ(driver->configure(config), rmc::bridge::DriverStatus::kInvalidConfig);
   EXPECT_NE(driver->lastError().find("plant.engine: expected one of: rmc, mujoco, got \"physx\""),
             std::string::npos)

@@ -33,9 +33,11 @@ const char* toString(DriverStatus status);
 struct DriverConfig {
   const rmc::dynamics::Model* model = nullptr;  // the robot as the bridge knows it (joint order, limits)
   double period_s = 1e-3;                        // control period
-  std::string scenario_path;                     // scenario file (the sim driver builds its plant from it)
-  std::vector<std::string> scenario_overrides;   // `key=value` overrides of that file (--set)
-  std::string options_yaml;                      // the driver's own section of the bridge config, as YAML
+  // The driver's own options as a YAML map: the robot file's `driver.options`, or the bridge config's
+  // `bridge.driver_options` (which wins). The sim driver's (its plant) are documented in docs/robot.md and built by
+  // rmc::bridge::simDriverOptions().
+  std::string options_yaml;
+  std::string config_directory;                  // the robot file's folder: relative paths in the options
 };
 
 // One measurement. The bridge sizes the vectors to the model's dof before the first read.

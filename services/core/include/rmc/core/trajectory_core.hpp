@@ -16,19 +16,22 @@
 #include <memory>
 #include <string>
 
-#include "rmc/sim/closed_loop.hpp"
 #include "rmc/core/input_check.hpp"
 #include "rmc/core/writer_follower.hpp"
 #include "rmc/dynamics/model.hpp"
-#include "rmc/sim/trajectory.hpp"
+#include "rmc/trajectory/protective_stop_hold.hpp"
+#include "rmc/trajectory/trajectory.hpp"
 
 namespace rmc::core {
 
 struct TrajectoryCoreConfig {
   const rmc::dynamics::Model* model = nullptr;
-  rmc::sim::TrajectorySpec initial;          // the configured trajectory (from t = 0)
-  Eigen::VectorXd initial_start;             // its start (the robot's initial position)
-  rmc::sim::TrajectoryLimits limits;         // goals respect these (URDF velocity, acceleration limits)
+  bool has_initial = true;                          // false: no configured trajectory (hold until a goal)
+  rmc::trajectory::TrajectorySpec initial;          // the configured trajectory (from t = 0)
+  // Its start. Empty: the position measured in the first joint_state (a robot has no "initial state" to
+  // configure); the trajectory is built and checked then, and held at the measured position when it fails.
+  Eigen::VectorXd initial_start;
+  rmc::trajectory::TrajectoryLimits limits;         // goals respect these (URDF velocity, acceleration limits)
   bool lockstep = false;
   std::string robot;
   double period_s = 1e-3;
@@ -37,7 +40,8 @@ struct TrajectoryCoreConfig {
 
 class TrajectoryCore {
  public:
-  // Throws std::invalid_argument when the configured trajectory itself is invalid (checkReference).
+  // Throws std::invalid_argument when the configured trajectory itself is invalid (checkReference) and its start is
+  // given.
   explicit TrajectoryCore(TrajectoryCoreConfig config);
   ~TrajectoryCore();
 
@@ -59,21 +63,22 @@ class TrajectoryCore {
   // Live limits (`rmc param set trajectory.max_velocity=...`): the limits goals accepted from now on respect
   // (the running goal keeps its timing). Each is n finite values >= 0 (velocity: at most the URDF's limit; 0 for
   // a joint without one: unlimited), or null to keep; "" or the error naming the key, the joint and the range.
-  const rmc::sim::TrajectoryLimits& limits() const { return config_.limits; }
+  const rmc::trajectory::TrajectoryLimits& limits() const { return config_.limits; }
   std::string setLimits(const Eigen::VectorXd* velocity, const Eigen::VectorXd* acceleration);
 
  private:
   void holdMeasured(const char* why);
+  void startConfigured();  // the configured trajectory from the measured position (first joint_state)
   void produce(std::int64_t step, double t);
   void setDetail(const char* format, ...) __attribute__((format(printf, 2, 3)));
 
   TrajectoryCoreConfig config_;
   int n_;
-  std::unique_ptr<rmc::sim::Trajectory> trajectory_;
+  std::unique_ptr<rmc::trajectory::Trajectory> trajectory_;  // null until the start is known
   Eigen::VectorXd q_d_, qd_d_, qdd_d_, q_measured_;
   // Lockstep: after a protective stop the setpoint holds where the robot came to rest, exactly as rmc sim's
   // supervised loop does (the same class), so a lockstep run equals rmc sim through stops.
-  rmc::sim::ProtectiveStopHold stop_hold_;
+  rmc::trajectory::ProtectiveStopHold stop_hold_;
   tr::JointState state_{};
   WriterFollower bridge_;
   std::array<tr::Setpoint, 2> out_{};
