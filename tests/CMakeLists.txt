@@ -83,6 +83,10 @@ rmc_add_gtest(rmc_test_core ${RMC_CORE_TESTS})
 target_link_libraries(rmc_test_core PRIVATE rmc_service_core rmc_bridge_core rmc::sim)
 target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
+# Robot files (no plant) and scenarios built on them; the trajectory generator's start at the measured position.
+rmc_add_gtest(rmc_test_robot robot/robot_config_test.cpp)
+target_link_libraries(rmc_test_robot PRIVATE rmc::robot rmc::sim rmc_service_core)
+
 # The recorder of `rmc launch` without DDS (services/recorder: RecordAssembler).
 rmc_add_gtest(rmc_test_recorder recorder/record_assembler_test.cpp)
 target_link_libraries(rmc_test_recorder PRIVATE rmc_recorder)
@@ -394,3 +398,18 @@ if(RMC_MUJOCO_ENABLED)
 endif()
 # The installable tree: cmake --install into a temporary prefix, run from there, find_package(rmc) (label install).
 add_subdirectory(install)
+
+# The services hold no plant (issue 12 part 1): nm finds no rmc::sim symbol and no truePlantParameters in
+# rmc-controller, rmc-estimator, rmc-trajectory and rmc-bridge (rmc itself, which runs rmc sim, is the control).
+add_test(NAME services.no_plant
+         COMMAND sh -c "for b in \"$1\" \"$2\" \"$3\" \"$4\"; do n=$(nm -C \"$b\" | grep -cE 'rmc::sim::|truePlantParameters'); echo \"$(basename $b): $n\"; [ $n = 0 ] || exit 1; done; c=$(nm -C \"$5\" | grep -cE 'rmc::sim::'); echo \"rmc (control): $c\"; [ $c -gt 0 ]"
+                 sh $<TARGET_FILE:rmc-controller> $<TARGET_FILE:rmc-estimator> $<TARGET_FILE:rmc-trajectory>
+                 $<TARGET_FILE:rmc-bridge> $<TARGET_FILE:rmc>)
+set_tests_properties(services.no_plant PROPERTIES LABELS "robot")
+
+# The services from a robot file, no scenario (domains 199-200).
+add_test(NAME services.robot_file.cyclonedds
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot/robot_file_services_test.sh $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR}
+                 cyclonedds 199 ${CMAKE_CURRENT_BINARY_DIR}/robot_file)
+set_tests_properties(services.robot_file.cyclonedds PROPERTIES LABELS "robot;dds;multiprocess;realtime" TIMEOUT 180
+                     RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" FIXTURES_REQUIRED dds_shm)
