@@ -515,15 +515,20 @@ class BridgeService {
     return true;
   }
 
+  // At most kRequestsPerCycle requests per cycle (a flood waits in the reader instead of stalling the loop; an
+  // operator's request behind 10 000 of them waits 0.3 s). A refused one beyond the first few costs a count
+  // (BridgeCore::onSafetyRequest): no event, no safety_event write, no log line; one summary per second.
+  static constexpr int kRequestsPerCycle = 32;
   void takeRequests(std::int64_t k) {
-    while (request_sub_->take(request_)) {
-      const std::int64_t now = tr::monotonicNs();
-      const rmc::core::InputResult result = core_.onSafetyRequest(request_, k);
+    const std::int64_t now = tr::monotonicNs();
+    for (int taken = 0; taken < kRequestsPerCycle && request_sub_->take(request_); ++taken) {
+      const rmc::core::InputResult result = core_.onSafetyRequest(request_, k, now);
       kit_.countInput(result, now);
       if (result.accepted())
         spdlog::info("safety request {} from \"{}\": {}", static_cast<int>(request_.request), request_.issuer.str(),
                      request_.detail.str());
     }
+    core_.flushRefusals(k, now);
     publishEvents();
   }
 

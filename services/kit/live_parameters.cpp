@@ -17,6 +17,9 @@ void LiveParameterEndpoint::poll() {
     handle(request);
     channel_.flush();
   }
+  std::int64_t suppressed = 0;
+  if (refused_log_.summary(tr::monotonicNs(), suppressed))
+    spdlog::warn("parameter requests: {} more refused since the last line (each answered)", suppressed);
   std::uint64_t tag = 0;
   std::int64_t step = -1;
   bool applied = false;
@@ -70,7 +73,11 @@ void LiveParameterEndpoint::handle(const tr::ParameterRequest& request) {
   const std::string key = request.key.str();
   const std::string value = request.value.str();
   auto refuse = [&](const std::string& why) {
-    spdlog::warn("parameter {} {}: refused: {}", p::kindName(request.kind), key, why);
+    // Every refusal is answered; its log line is rate-limited (a flood of bad requests must not flood the log).
+    std::int64_t suppressed = 0;
+    if (refused_log_.allow(tr::monotonicNs(), suppressed))
+      spdlog::warn("parameter {} {} from \"{}\": refused: {}{}", p::kindName(request.kind), key, request.issuer.str(),
+                   why, suppressed > 0 ? " (" + std::to_string(suppressed) + " refusals not logged since the last line)" : "");
     reply(request, p::kRefused, -1, key, value, why);
   };
   switch (request.kind) {

@@ -65,6 +65,7 @@ class LiveParameterEndpoint {
   rmc::core::Payload payload_;
   std::map<std::uint64_t, Pending> pending_;
   std::uint64_t next_tag_ = 1;
+  RateLimitedLog refused_log_;   // the log lines of refused requests (each is answered)
 };
 
 }  // namespace rmc::services

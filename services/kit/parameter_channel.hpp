@@ -1,15 +1,15 @@
 // The transport side of live parameters, shared by every service that owns keys (the controller and estimator's
 // LiveParameterEndpoint, BridgeParameters, TrajectoryParameters): the parameter_request reader and the
 // parameter_reply writer, the filter of requests (this robot, this instance or every service, each issuer's
-// request once), and the replies, queued while a request is handled and written by flush() with no lock held (a
+// request once: IssuerTable, at most 256 issuers remembered), and the replies, queued while a request is handled and written by flush() with no lock held (a
 // vendor's receive thread may be waiting for the kit's mutex in a data callback; a reliable write must never
 // wait on it while we hold that mutex).
 #pragma once
 
-#include <map>
 #include <string>
 #include <vector>
 
+#include "issuer_table.hpp"
 #include "kit.hpp"
 
 namespace rmc::services {
@@ -26,11 +26,7 @@ class ParameterChannel {
     while (requests_.take(request)) {
       if (!(request.robot == kit_.setup().robot)) continue;
       if (!request.service.view().empty() && !(request.service == kit_.setup().instance)) continue;
-      auto [it, inserted] = seen_.try_emplace(request.issuer.str(), request.request_id);
-      if (!inserted) {
-        if (request.request_id <= it->second) continue;   // a repeat
-        it->second = request.request_id;
-      }
+      if (!seen_.fresh(request.issuer, request.request_id)) continue;   // a repeat
       return true;
     }
     return false;
@@ -64,7 +60,7 @@ class ParameterChannel {
   ServiceKit& kit_;
   tr::Subscriber<tr::TopicId::kParameterRequest> requests_;
   tr::Publisher<tr::TopicId::kParameterReply> replies_;
-  std::map<std::string, std::uint32_t> seen_;   // issuer -> last request id
+  IssuerTable<> seen_;   // issuer -> last request id (bounded: the least recently heard issuer is forgotten)
   std::vector<tr::ParameterReply> outbox_;
 };
 

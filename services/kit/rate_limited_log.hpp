@@ -1,37 +1,11 @@
-// Per-sample log lines are rate-limited: garbage or a hostile peer at 1 kHz must not flood the log or slow the
-// loop. The first `burst` lines of a kind are logged, then at most one per `interval_ns`, each saying how many
-// were suppressed since the last one. Transport-free; the clock is injected.
+// Per-sample log lines are rate-limited (rmc::core::RateLimitedLog: the first N of a kind, then one per interval
+// with the number suppressed); the cores use the same class.
 #pragma once
 
-#include <cstdint>
+#include "rmc/core/rate_limited_log.hpp"
 
 namespace rmc::services {
 
-class RateLimitedLog {
- public:
-  explicit RateLimitedLog(int burst = 5, std::int64_t interval_ns = 1'000'000'000)
-      : burst_(burst), interval_ns_(interval_ns) {}
-
-  // True when this occurrence should be logged; `suppressed` receives how many were not since the last logged one.
-  bool allow(std::int64_t now_ns, std::int64_t& suppressed) {
-    ++total_;
-    if (logged_ < burst_ || now_ns - last_ns_ >= interval_ns_) {
-      suppressed = suppressed_;
-      suppressed_ = 0;
-      ++logged_;
-      last_ns_ = now_ns;
-      return true;
-    }
-    ++suppressed_;
-    return false;
-  }
-  std::int64_t total() const { return total_; }
-
- private:
-  int burst_;
-  std::int64_t interval_ns_;
-  int logged_ = 0;
-  std::int64_t last_ns_ = 0, suppressed_ = 0, total_ = 0;
-};
+using rmc::core::RateLimitedLog;
 
 }  // namespace rmc::services

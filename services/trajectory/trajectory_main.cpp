@@ -96,6 +96,7 @@ class TrajectoryService {
     parameters_->poll();
     {
       const std::lock_guard lock(kit_.mutex());
+      core_.tick(now);   // a goal answer held back (rate-limited), a second joint_state writer
       state_sub_->watchdogExpired(now);
       kit_.status().setSession(core_.session());
       kit_.status().setDeadlineMisses(static_cast<std::uint32_t>(state_sub_->status().deadline_missed));

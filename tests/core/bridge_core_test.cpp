@@ -189,4 +189,62 @@ TEST_F(Bridge, CommandsOfAnotherSessionOrRobotNeverDecide) {
   EXPECT_FALSE(decided);
 }
 
+// Issue 10 item 7: a flood of refused safety requests (10 per cycle for 2.5 s) does no per-request work beyond a
+// count: an event (REJECTED_PEER) for each of the first few, then one per second saying how many were refused,
+// and one summary after the flood; the supervisor is never touched (a rogue enable after an operator stop).
+TEST_F(Bridge, AFloodOfRefusedSafetyRequestsRaisesAFewEventsAndOneSummaryPerSecond) {
+  make({"controller"});
+  for (int i = 0; i < 200; ++i) cycle({{"controller", 100, 1}});
+  tr::SafetyRequest request{};
+  request.robot.assign("panda");
+  request.issuer.assign("operator");
+  request.request = tr::request::kStop;
+  ASSERT_TRUE(core->onSafetyRequest(request, k, k * kMs).accepted());
+  for (int i = 0; i < 400; ++i) cycle({});
+  ASSERT_EQ(core->supervisor().state(), state::kHold);
+  events();
+  request.issuer.assign("rogue");
+  request.request = tr::request::kEnable;
+  int refusal_events = 0;
+  std::string last;
+  auto collect = [&] {
+    for (const SupervisorEvent& e : events()) {
+      ASSERT_NE(e.to_state, state::kActive) << e.detail.data();
+      if (e.reason != reason::kRejectedPeer) continue;
+      ++refusal_events;
+      last = e.detail.data();
+    }
+  };
+  const std::int64_t flood_start = k;
+  for (int c = 0; c < 2500; ++c) {
+    for (int i = 0; i < 10; ++i) {
+      const rmc::core::InputResult r = core->onSafetyRequest(request, k, k * kMs);
+      ASSERT_EQ(r.verdict, Verdict::kRejected);
+      ASSERT_NE(r.why.view().find("safety_request.issuer"), std::string_view::npos) << r.why.c_str();
+    }
+    core->flushRefusals(k, k * kMs);
+    cycle({{"controller", 100, 1}});
+    collect();
+  }
+  EXPECT_EQ(core->supervisor().state(), state::kHold) << "a refused enable re-armed the robot";
+  EXPECT_EQ(core->refusedRequests(), 25000);
+  // The first 5, then one at 1 s and 2 s after the first.
+  EXPECT_EQ(refusal_events, BridgeCore::kRefusedRequestBurst + 2) << "flood from step " << flood_start;
+  for (int c = 0; c < 1200; ++c) {
+    core->flushRefusals(k, k * kMs);
+    cycle({{"controller", 100, 1}});
+    collect();
+  }
+  EXPECT_EQ(refusal_events, BridgeCore::kRefusedRequestBurst + 3) << "no summary after the flood";
+  EXPECT_NE(last.find("more requests refused"), std::string::npos) << last;
+  EXPECT_NE(last.find("25000 in all"), std::string::npos) << last;
+  EXPECT_NE(last.find("\"rogue\""), std::string::npos) << last;
+  EXPECT_NE(last.find("operator, rmc-safety-*"), std::string::npos) << last;
+  // Nothing more once it is quiet; an allowed issuer is still heard at once.
+  for (int c = 0; c < 1200; ++c) core->flushRefusals(k + c, (k + c) * kMs);
+  EXPECT_TRUE(events().empty());
+  request.issuer.assign("operator");
+  EXPECT_TRUE(core->onSafetyRequest(request, k, k * kMs).accepted());
+}
+
 }  // namespace

@@ -217,12 +217,12 @@ TEST_F(Fixture, LockstepWaitsForSetpointKAndEstimateKMinus1) {
   const ControllerCoreConfig config = configFor(adaptive, true);
   ControllerCore core(config);
   const Eigen::VectorXd q = pandaHome();
-  core.onJointState(jointState(7, 0, q), 1, 0);
+  core.onJointState(lockstepState(7, 0, q), 1, 0);
   EXPECT_FALSE(core.step(0, command, diagnostics)) << "setpoint 0 missing";
   core.onSetpoint(setpoint(7, 0, q), 2, 0);
   ASSERT_TRUE(core.step(0, command, diagnostics)) << "step 0 uses the initial estimate";
   core.onSetpoint(setpoint(7, 1, q), 2, 0);
-  core.onJointState(jointState(7, 1, q), 1, 0);
+  core.onJointState(lockstepState(7, 1, q), 1, 0);
   EXPECT_FALSE(core.step(0, command, diagnostics)) << "estimate 0 missing";
   core.onEstimate(estimateOf(config, 7, 0, 1.0), 3, 0);
   ASSERT_TRUE(core.step(0, command, diagnostics));
@@ -252,6 +252,97 @@ TEST_F(Fixture, ANonFiniteLawOutputIsAFaultNotAZeroTorque) {
   EXPECT_EQ(command.fault, tr::reason::kControllerFault);
   EXPECT_EQ(core.state(), tr::service_state::kDegraded);
   EXPECT_NE(core.detail().view().find("not finite"), std::string_view::npos) << core.detail().c_str();
+}
+
+}  // namespace
+
+namespace {
+
+using namespace rmc::core;
+using namespace rmc::core::testing;
+
+// Issue 10 item 5: the fields of joint_state not checked before: t (the bridge's own clock, step * period),
+// safety_reason (a REASON_*), the lockstep flag (this service's mode). Each refusal names the field and the
+// expected value.
+TEST_F(Fixture, JointStateTimeSafetyReasonAndModeAreChecked) {
+  ControllerCore core(configFor(computed_torque));
+  const Eigen::VectorXd q = pandaHome();
+  ASSERT_TRUE(core.onJointState(jointState(7, 100, q), 1, 0).accepted());
+  auto refused = [&](const tr::JointState& m, const char* field) {
+    const InputResult r = core.onJointState(m, 1, kMs);
+    EXPECT_EQ(r.verdict, Verdict::kRejected) << field;
+    EXPECT_NE(r.why.view().find(field), std::string_view::npos) << r.why.c_str();
+    EXPECT_NE(r.why.view().find("expected"), std::string_view::npos) << r.why.c_str();
+    return std::string(r.why.c_str());
+  };
+  tr::JointState m = jointState(7, 101, q);
+  m.t += 1e-3;   // a step off
+  EXPECT_NE(refused(m, "joint_state.t").find("0.101"), std::string::npos);
+  m.t = std::nan("");
+  refused(m, "joint_state.t");
+  m = jointState(7, 101, q);
+  m.t = -0.101;
+  refused(m, "joint_state.t");
+  m = jointState(7, 101, q);
+  m.safety_reason = 999;
+  refused(m, "joint_state.safety_reason");
+  m = jointState(7, 101, q);
+  m.lockstep = true;   // a lockstep bridge's state in a real-time deployment
+  EXPECT_NE(refused(m, "joint_state.lockstep").find("real time"), std::string::npos);
+  m = jointState(7, 101, q);
+  m.safety_reason = tr::reason::kStopSpeedIncrease;   // the last reason is valid
+  m.t += 1e-9;                                          // rounding of another process's t
+  EXPECT_TRUE(core.onJointState(m, 1, kMs).accepted());
+  ControllerCore lockstep(configFor(computed_torque, true));
+  EXPECT_EQ(lockstep.onJointState(jointState(7, 0, q), 1, 0).verdict, Verdict::kRejected);
+  EXPECT_TRUE(lockstep.onJointState(lockstepState(7, 0, q), 1, 0).accepted());
+}
+
+// Issue 10 item 5: a second setpoint writer (and a second estimate writer) is refused and shown: DEGRADED naming
+// the topic and the writer, changing the status only when it begins or ends, not per sample.
+TEST_F(Fixture, ASecondSetpointOrEstimateWriterIsShownNamingTheTopicAndTheWriter) {
+  ControllerCore core(configFor(computed_torque));
+  const Eigen::VectorXd q = pandaHome();
+  Eigen::VectorXd rogue_target = q;
+  rogue_target[2] += 1.0;
+  std::uint64_t version = core.statusVersion();
+  int changes = 0;
+  for (std::int64_t k = 0; k < 300; ++k) {
+    const std::int64_t now = k * kMs;
+    ASSERT_TRUE(core.onSetpoint(setpoint(7, k, q), 2, now).accepted());
+    if (k >= 10) EXPECT_EQ(core.onSetpoint(setpoint(7, k + 1, rogue_target), 0xbad5e7, now).verdict, Verdict::kSecondWriter);
+    ASSERT_TRUE(core.onJointState(jointState(7, k, q), 1, now).accepted());
+    ASSERT_TRUE(core.step(now, command, diagnostics));
+    ASSERT_NEAR(command.q_d[2], q[2], 1e-12) << "step " << k << ": followed the rogue's setpoint";
+    if (k % 10 == 0) core.tick(now);
+    if (core.statusVersion() != version) ++changes, version = core.statusVersion();
+  }
+  EXPECT_EQ(core.state(), tr::service_state::kDegraded);
+  EXPECT_NE(core.detail().view().find("second setpoint writer"), std::string_view::npos) << core.detail().c_str();
+  EXPECT_NE(core.detail().view().find("0000000000bad5e7"), std::string_view::npos) << core.detail().c_str();
+  EXPECT_LE(changes, 3) << "the status changed per refused sample";
+  // The rogue goes quiet: RUNNING again after a second.
+  ASSERT_TRUE(core.onJointState(jointState(7, 1400, q), 1, 1400 * kMs).accepted());
+  core.tick(1400 * kMs);
+  EXPECT_EQ(core.state(), tr::service_state::kRunning) << core.detail().c_str();
+  // A second estimate writer.
+  const ControllerCoreConfig config = configFor(adaptive);
+  ControllerCore adaptive_core(config);
+  for (std::int64_t k = 0; k < 30; ++k) {
+    const std::int64_t now = k * kMs;
+    ASSERT_TRUE(adaptive_core.onSetpoint(setpoint(7, k, q), 2, now).accepted());
+    ASSERT_TRUE(adaptive_core.onJointState(jointState(7, k, q), 1, now).accepted());
+    if (k > 0) {
+      ASSERT_TRUE(adaptive_core.onEstimate(estimateOf(config, 7, k - 1, 1.0), 3, now).accepted());
+      EXPECT_EQ(adaptive_core.onEstimate(estimateOf(config, 7, k - 1, 2.0), 0xe57, now).verdict, Verdict::kSecondWriter);
+    }
+    ASSERT_TRUE(adaptive_core.step(now, command, diagnostics));
+    adaptive_core.tick(now);
+  }
+  EXPECT_EQ(adaptive_core.state(), tr::service_state::kDegraded);
+  EXPECT_NE(adaptive_core.detail().view().find("second estimate writer (writer 0000000000000e57)"),
+            std::string_view::npos)
+      << adaptive_core.detail().c_str();
 }
 
 }  // namespace

@@ -24,8 +24,10 @@ inline Eigen::VectorXd pandaHome() {
   return q;
 }
 
+// As the bridge fills it: t = step * period, lockstep the bridge's mode.
 inline tr::JointState jointState(std::uint32_t session, std::int64_t step, const Eigen::VectorXd& q,
-                                 std::uint8_t supervisor = tr::supervisor::kActive, std::uint32_t stops = 0) {
+                                 std::uint8_t supervisor = tr::supervisor::kActive, std::uint32_t stops = 0,
+                                 bool lockstep = false) {
   tr::JointState m{};
   m.robot.assign("panda");
   m.session = session;
@@ -37,7 +39,12 @@ inline tr::JointState jointState(std::uint32_t session, std::int64_t step, const
   m.tau_measured.assign(Eigen::VectorXd::Zero(q.size()));
   m.supervisor_state = supervisor;
   m.protective_stops = stops;
+  m.lockstep = lockstep;
   return m;
+}
+
+inline tr::JointState lockstepState(std::uint32_t session, std::int64_t step, const Eigen::VectorXd& q) {
+  return jointState(session, step, q, tr::supervisor::kActive, 0, true);
 }
 
 inline tr::Setpoint setpoint(std::uint32_t session, std::int64_t step, const Eigen::VectorXd& q_d) {

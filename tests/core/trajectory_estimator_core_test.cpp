@@ -1,8 +1,13 @@
 // The trajectory generator's and the estimator's logic, deterministic (rmc::core, injected clock, no DDS).
 #include <gtest/gtest.h>
 
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
 #include <array>
 #include <cmath>
+#include <sstream>
+#include <string>
 
 #include "core_test_support.hpp"
 #include "rmc/core/estimator_core.hpp"
@@ -206,8 +211,8 @@ TEST_F(Estimator, FreezesWithoutTheSetpointOfTheStepAndWhenInputsStop) {
 TEST_F(Estimator, LockstepEstimatesEveryStepInOrder) {
   EstimatorCore core(estimatorConfig(s, true));
   const Eigen::VectorXd q = pandaHome();
-  core.onJointState(jointState(7, 0, q), 1, 0);
-  core.onJointState(jointState(7, 1, q), 1, 0);
+  core.onJointState(lockstepState(7, 0, q), 1, 0);
+  core.onJointState(lockstepState(7, 1, q), 1, 0);
   EXPECT_FALSE(core.step(0, out)) << "waits for setpoint 0";
   core.onSetpoint(setpoint(7, 1, q), 2, 0);
   EXPECT_FALSE(core.step(0, out)) << "still setpoint 0";
@@ -229,6 +234,7 @@ TEST_F(Estimator, ANewBridgeSessionRestartsTheEstimate) {
   off[0] += 0.2;
   for (std::int64_t k = 0; k < 50; ++k) {
     moving.step = k;
+    moving.t = static_cast<double>(k) * kPeriod;
     core.onSetpoint(setpoint(7, k, off), 2, k * kMs);
     core.onJointState(moving, 1, k * kMs);
     core.step(k * kMs, out);
@@ -280,6 +286,140 @@ TEST_F(Trajectory, LiveLimitsAreCheckedAndLaterGoalsRespectThem) {
   }
   EXPECT_GT(fastest, 0.05);
   EXPECT_LE(fastest, 0.1 + 1e-9) << "the goal respects the live velocity limit";
+}
+
+// The log lines of a scope (the default logger's), counted.
+struct CapturedLog {
+  std::ostringstream text;
+  std::shared_ptr<spdlog::logger> previous = spdlog::default_logger();
+  CapturedLog() {
+    auto logger = std::make_shared<spdlog::logger>("captured", std::make_shared<spdlog::sinks::ostream_sink_mt>(text));
+    logger->set_level(spdlog::level::trace);
+    spdlog::set_default_logger(logger);
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous); }
+  int lines(const std::string& containing = "") const {
+    std::istringstream in(text.str());
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) n += line.find(containing) != std::string::npos ? 1 : 0;
+    return n;
+  }
+};
+
+// Issue 10 item 7: a flood of goals (1000 in 0.5 s, refused and accepted) does not publish a status (the goal's
+// answer) or log a line per goal: the first few at once, then at most one per second; the newest answer is
+// published by tick() within a second.
+TEST_F(Trajectory, AFloodOfGoalsPublishesAFewAnswersAndTheNewestWithinASecond) {
+  TrajectoryCore core(trajectoryConfig(s));
+  ASSERT_TRUE(core.onJointState(jointState(7, 0, s.initial_q, tr::supervisor::kActive), 1, 0).accepted());
+  CapturedLog log;
+  tr::Goal bad{};
+  bad.robot.assign("panda");
+  bad.issuer.assign("flood");
+  bad.kind = tr::goal_kind::kHold;
+  Eigen::VectorXd target = s.initial_q;
+  target[3] = 0.5;   // panda_joint4 is limited to [-3.0718, -0.0698]
+  bad.target.assign(target);
+  tr::Goal good = bad;
+  good.target.assign(s.initial_q);
+  std::uint64_t version = core.statusVersion();
+  int changes = 0;
+  for (int i = 0; i < 1000; ++i) {
+    tr::Goal& g = i % 2 ? good : bad;
+    g.goal_id = static_cast<std::uint32_t>(100 + i);
+    EXPECT_EQ(core.onGoal(g, i * kMs / 2).accepted(), i % 2 == 1);
+    if (core.statusVersion() != version) ++changes, version = core.statusVersion();
+  }
+  EXPECT_LE(changes, TrajectoryCore::kGoalAnswerBurst) << "a status per goal";
+  EXPECT_LE(log.lines(), 2 * TrajectoryCore::kGoalAnswerBurst) << log.text.str();
+  EXPECT_LE(log.lines("accepted"), TrajectoryCore::kGoalAnswerBurst) << log.text.str();
+  EXPECT_EQ(core.goalId(), 1099u) << "every valid goal is still followed";
+  EXPECT_EQ(core.detail().view(), "following goal 1099") << "the detail holds the newest answer";
+  core.tick(600 * kMs);
+  EXPECT_EQ(core.statusVersion(), version) << "within the second: held back";
+  core.tick(1500 * kMs);
+  EXPECT_NE(core.statusVersion(), version) << "the newest answer is published within a second";
+  EXPECT_EQ(log.lines("answers not logged"), 1) << log.text.str();
+  version = core.statusVersion();
+  core.tick(3000 * kMs);
+  EXPECT_EQ(core.statusVersion(), version) << "nothing more to publish";
+  // After the flood a goal is answered at once again.
+  good.goal_id = 5000;
+  ASSERT_TRUE(core.onGoal(good, 4000 * kMs).accepted());
+  EXPECT_NE(core.statusVersion(), version);
+  EXPECT_EQ(core.detail().view(), "following goal 5000");
+}
+
+// Issue 10 item 5: a second joint_state writer is refused and shown: DEGRADED with a note naming the writer,
+// after the goal answer (rmc goal still reads "following goal N" at the start), changed at most when it begins,
+// when the writer named changes (at most once a second) or when it ends.
+TEST_F(Trajectory, ASecondJointStateWriterIsShownNamingTheWriter) {
+  TrajectoryCore core(trajectoryConfig(s));
+  ASSERT_TRUE(core.onJointState(jointState(7, 0, s.initial_q, tr::supervisor::kActive), 1, 0).accepted());
+  tr::Goal hold{};
+  hold.robot.assign("panda");
+  hold.goal_id = 3;
+  hold.kind = tr::goal_kind::kHold;
+  hold.target.assign(s.initial_q);
+  ASSERT_TRUE(core.onGoal(hold, 0).accepted());
+  std::uint64_t version = core.statusVersion();
+  int changes = 0;
+  for (std::int64_t k = 1; k < 500; ++k) {
+    ASSERT_TRUE(core.onJointState(jointState(7, k, s.initial_q), 1, k * kMs).accepted());
+    // Two rogues taking turns.
+    EXPECT_EQ(core.onJointState(jointState(7, k, s.initial_q), k % 2 ? 0xbad : 0xbad2, k * kMs).verdict,
+              Verdict::kSecondWriter);
+    if (k % 10 == 0) core.tick(k * kMs);
+    if (core.statusVersion() != version) ++changes, version = core.statusVersion();
+  }
+  EXPECT_EQ(core.state(), tr::service_state::kDegraded);
+  EXPECT_EQ(core.detail().view().rfind("following goal 3; a second joint_state writer (writer 000000000000ba", 0), 0u)
+      << core.detail().c_str();
+  EXPECT_LE(changes, 2) << "the status changed per refused sample";
+  ASSERT_TRUE(core.onJointState(jointState(7, 1600, s.initial_q), 1, 1600 * kMs).accepted());
+  core.tick(1600 * kMs);   // the rogues quiet for over a second
+  EXPECT_EQ(core.state(), tr::service_state::kRunning);
+  EXPECT_EQ(core.detail().view(), "following goal 3");
+}
+
+// Issue 10 item 5: the estimator shows a second setpoint writer and a second joint_state writer (DEGRADED, naming
+// the topic and the writer), without a status change per sample, and recovers when they go quiet.
+TEST_F(Estimator, ASecondSetpointOrJointStateWriterIsShownNamingTheTopicAndTheWriter) {
+  EstimatorCore core(estimatorConfig(s));
+  const Eigen::VectorXd q = pandaHome();
+  Eigen::VectorXd rogue = q;
+  rogue[0] += 0.5;
+  std::uint64_t version = core.statusVersion();
+  int changes = 0;
+  for (std::int64_t k = 0; k < 300; ++k) {
+    const std::int64_t now = k * kMs;
+    ASSERT_TRUE(core.onSetpoint(setpoint(7, k, q), 2, now).accepted());
+    if (k >= 10) EXPECT_EQ(core.onSetpoint(setpoint(7, k, rogue), 0x5e7, now).verdict, Verdict::kSecondWriter);
+    ASSERT_TRUE(core.onJointState(jointState(7, k, q), 1, now).accepted());
+    ASSERT_TRUE(core.step(now, out)) << "step " << k << ": " << core.detail().c_str();
+    core.tick(now);
+    if (k > 0 && core.statusVersion() != version) ++changes;
+    version = core.statusVersion();
+  }
+  EXPECT_EQ(core.state(), tr::service_state::kDegraded);
+  EXPECT_NE(core.detail().view().find("second setpoint writer (writer 00000000000005e7)"), std::string_view::npos)
+      << core.detail().c_str();
+  EXPECT_LE(changes, 2) << "the status changed per refused sample";
+  for (std::int64_t k = 300; k < 1500; ++k) {
+    const std::int64_t now = k * kMs;
+    core.onSetpoint(setpoint(7, k, q), 2, now);
+    core.onJointState(jointState(7, k, q), 1, now);
+    if (k >= 1400) EXPECT_EQ(core.onJointState(jointState(7, k, rogue), 0x15, now).verdict, Verdict::kSecondWriter);
+    core.step(now, out);
+    core.tick(now);
+    if (k == 1399) {
+      EXPECT_EQ(core.state(), tr::service_state::kRunning) << core.detail().c_str();
+    }
+  }
+  EXPECT_EQ(core.state(), tr::service_state::kDegraded);
+  EXPECT_NE(core.detail().view().find("second joint_state writer (writer 0000000000000015)"), std::string_view::npos)
+      << core.detail().c_str();
 }
 
 }  // namespace

@@ -25,6 +25,8 @@ BridgeCore::BridgeCore(const rmc::dynamics::Model& model, BridgeCoreConfig confi
   tau_measured_ = command_tau_;
   command_q_d_ = command_tau_;
   for (EstimateSlot& slot : estimates_) slot.phi = Eigen::VectorXd::Zero(10 * n_);
+  for (const std::string& name : config_.safety_requesters)
+    requesters_text_ += (requesters_text_.empty() ? "" : ", ") + name;
 }
 
 void BridgeCore::onEstimate(std::int64_t step, const double* phi, std::size_t size) {
@@ -216,18 +218,31 @@ bool BridgeCore::decide(std::int64_t k, double t, Eigen::VectorXd& tau_out) {
   return true;
 }
 
-rmc::core::InputResult BridgeCore::onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step) {
+rmc::core::InputResult BridgeCore::onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step,
+                                                   std::int64_t now_ns) {
   using rmc::core::InputResult;
   using rmc::core::Verdict;
   if (request.robot.view() != config_.robot)
     return InputResult::make(Verdict::kRejected, "safety_request: robot \"%s\", expected \"%s\"", request.robot.c_str(),
                              config_.robot.c_str());
   if (!requesterAllowed(request.issuer)) {
-    char detail[200];
-    std::snprintf(detail, sizeof detail, "safety request %u from \"%s\" refused: not in bridge.safety_requesters",
-                  static_cast<unsigned>(request.request), request.issuer.c_str());
+    last_refused_issuer_ = request.issuer;
+    std::int64_t suppressed = 0;
+    if (!refused_requests_.allow(now_ns, suppressed)) {
+      InputResult counted;   // counted only: no event, no formatting (a flood costs the loop nothing more)
+      counted.verdict = Verdict::kRejected;
+      counted.why = last_refusal_;
+      return counted;
+    }
+    char detail[tr::Text::kCapacity + 1];
+    std::snprintf(detail, sizeof detail,
+                  "safety_request.issuer: \"%s\" (request %u) refused: expected one of bridge.safety_requesters (%s)%s",
+                  request.issuer.c_str(), static_cast<unsigned>(request.request), requesters_text_.c_str(),
+                  suppressed > 0 ? "; more refused since the last event" : "");
     warn(tr::reason::kRejectedPeer, step, detail);
-    return InputResult::make(Verdict::kRejected, "%s", detail);
+    InputResult result = InputResult::make(Verdict::kRejected, "%s", detail);
+    last_refusal_ = result.why;
+    return result;
   }
   switch (request.request) {
     case tr::request::kEstop: supervisor_->requestEstop(step); break;
@@ -240,6 +255,19 @@ rmc::core::InputResult BridgeCore::onSafetyRequest(const tr::SafetyRequest& requ
   }
   drainSupervisor();
   return InputResult::accept();
+}
+
+void BridgeCore::flushRefusals(std::int64_t step, std::int64_t now_ns) {
+  std::int64_t suppressed = 0;
+  if (!refused_requests_.summary(now_ns, suppressed)) return;
+  char detail[tr::Text::kCapacity + 1];
+  std::snprintf(detail, sizeof detail,
+                "safety_request.issuer: %lld more requests refused since the last event (%lld in all, at most one "
+                "event per %.0f s; the last from \"%s\"): expected one of bridge.safety_requesters (%s)",
+                static_cast<long long>(suppressed), static_cast<long long>(refused_requests_.total()),
+                static_cast<double>(refused_requests_.intervalNs()) * 1e-9, last_refused_issuer_.c_str(),
+                requesters_text_.c_str());
+  warn(tr::reason::kRejectedPeer, step, detail);
 }
 
 void BridgeCore::livelinessLost(std::int64_t step) {

@@ -66,11 +66,13 @@ ControllerCore::~ControllerCore() = default;
 
 InputResult ControllerCore::onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t now_ns) {
   now_ns_ = now_ns;
-  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s);
+  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s,
+                                      config_.lockstep);
   if (!check.accepted()) return check;
   switch (bridge_.offer(writer, now_ns)) {
     case WriterFollower::Decision::kSecondWriter:
-      updateStatus(now_ns);
+      // Shown in the status at once when it begins (then by tick(): no status work per refused sample).
+      if (service_state_ != tr::service_state::kDegraded) updateStatus(now_ns);
       return InputResult::make(Verdict::kSecondWriter,
                                "joint_state: a second writer (session %08x, step %lld) while following the bridge "
                                "of session %08x: refused",
@@ -440,9 +442,21 @@ void ControllerCore::updateStatus(std::int64_t now_ns) {
     formatText(detail_, "estimate missing or older than its deadline: using the nominal model");
   } else if (bridge_.secondWriterActive(now_ns)) {
     service_state_ = tr::service_state::kDegraded;
-    formatText(detail_, "a second joint_state writer is refused: another bridge or a rogue participant on the "
-                        "domain (counted in samples_rejected); following session %08x",
-               session_);
+    formatText(detail_, "a second joint_state writer (writer %016llx) is refused: another bridge or a rogue "
+                        "participant on the domain (counted in samples_rejected); following session %08x",
+               static_cast<unsigned long long>(bridge_.reportedSecondWriter(now_ns)), session_);
+  } else if (trajectory_.secondWriterActive(now_ns)) {
+    service_state_ = tr::service_state::kDegraded;
+    formatText(detail_, "a second setpoint writer (writer %016llx) is refused: another trajectory generator or a "
+                        "rogue participant on the domain (counted in samples_rejected); following writer %016llx",
+               static_cast<unsigned long long>(trajectory_.reportedSecondWriter(now_ns)),
+               static_cast<unsigned long long>(trajectory_.writer()));
+  } else if (estimator_.secondWriterActive(now_ns)) {
+    service_state_ = tr::service_state::kDegraded;
+    formatText(detail_, "a second estimate writer (writer %016llx) is refused: another estimator or a rogue "
+                        "participant on the domain (counted in samples_rejected); following writer %016llx",
+               static_cast<unsigned long long>(estimator_.reportedSecondWriter(now_ns)),
+               static_cast<unsigned long long>(estimator_.writer()));
   } else {
     service_state_ = tr::service_state::kRunning;
     if (applied_step_ >= 0 || !last_change_.empty())

@@ -42,15 +42,22 @@ void EstimatorCore::setState(std::uint8_t state) {
   ++status_version_;
 }
 
+void EstimatorCore::setDetailState(std::uint8_t state) {
+  second_writer_topic_ = nullptr;   // the detail no longer names a second writer (tick names it again)
+  second_writer_shown_ = 0;
+  setState(state);
+}
+
 void EstimatorCore::freeze(const char* reason) {
   if (frozen_) return;
   frozen_ = true;
   formatText(detail_, "frozen: %s", reason);
-  setState(tr::service_state::kDegraded);
+  setDetailState(tr::service_state::kDegraded);
 }
 
 InputResult EstimatorCore::onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t now_ns) {
-  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s);
+  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s,
+                                      config_.lockstep);
   if (!check.accepted()) return check;
   if (bridge_.offer(writer, now_ns) == WriterFollower::Decision::kSecondWriter)
     return InputResult::make(Verdict::kSecondWriter,
@@ -66,7 +73,7 @@ InputResult EstimatorCore::onJointState(const tr::JointState& m, std::uint64_t w
     else
       formatText(detail_, "idle: scheme %s has no estimation law (bridge session %08x)", scheme_->id.c_str(), session_);
     frozen_ = false;
-    setState(tr::service_state::kRunning);
+    setDetailState(tr::service_state::kRunning);
   } else if (m.step <= last_step_) {
     return InputResult::make(Verdict::kIgnored, "joint_state: step %lld already estimated",
                              static_cast<long long>(m.step));
@@ -145,7 +152,7 @@ bool EstimatorCore::step(std::int64_t /*now_ns*/, tr::Estimate& out) {
   if (frozen_) {
     frozen_ = false;
     formatText(detail_, "inputs back: estimating (bridge session %08x)", session_);
-    setState(tr::service_state::kRunning);
+    setDetailState(tr::service_state::kRunning);
   }
   return true;
 }
@@ -200,7 +207,7 @@ void EstimatorCore::installChange(std::int64_t k) {
     formatText(detail_, "idle: scheme %s has no estimation law (since step %lld)", scheme_->id.c_str(),
                static_cast<long long>(k));
   frozen_ = false;
-  setState(tr::service_state::kRunning);
+  setDetailState(tr::service_state::kRunning);
   retired_change_ = std::move(pending_change_);
   applied_tag_ = retired_change_->tag;
   applied_step_ = k;
@@ -220,6 +227,36 @@ void EstimatorCore::tick(std::int64_t now_ns) {
   if (config_.lockstep || session_ == 0 || !law_) return;
   if (now_ns - bridge_.lastSampleNs() > config_.input_timeout_ns) freeze("joint_state missing past its deadline");
   else if (now_ns - last_setpoint_ns_ > config_.input_timeout_ns) freeze("setpoint missing past its deadline");
+  noteSecondWriters(now_ns);
+}
+
+void EstimatorCore::noteSecondWriters(std::int64_t now_ns) {
+  // A second writer of an input (refused and counted per sample): DEGRADED, naming the topic and the writer,
+  // while it was heard within the last second. The writer named changes at most once a second
+  // (reportedSecondWriter), so the status does not change per sample. A frozen estimator's reason comes first.
+  const char* topic = nullptr;
+  std::uint64_t writer = 0, followed = 0;
+  if (bridge_.secondWriterActive(now_ns)) {
+    topic = "joint_state";
+    writer = bridge_.reportedSecondWriter(now_ns);
+    followed = bridge_.writer();
+  } else if (trajectory_.secondWriterActive(now_ns)) {
+    topic = "setpoint";
+    writer = trajectory_.reportedSecondWriter(now_ns);
+    followed = trajectory_.writer();
+  }
+  if (frozen_ || (topic == second_writer_topic_ && writer == second_writer_shown_)) return;
+  second_writer_topic_ = topic;
+  second_writer_shown_ = writer;
+  if (topic) {
+    formatText(detail_, "a second %s writer (writer %016llx) is refused: a rogue or misconfigured participant on "
+                        "the domain (counted in samples_rejected); following writer %016llx, bridge session %08x",
+               topic, static_cast<unsigned long long>(writer), static_cast<unsigned long long>(followed), session_);
+    setState(tr::service_state::kDegraded);
+  } else {
+    formatText(detail_, "running %s estimation law, following bridge session %08x", scheme_->id.c_str(), session_);
+    setState(tr::service_state::kRunning);
+  }
 }
 
 }  // namespace rmc::core

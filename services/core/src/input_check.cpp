@@ -39,7 +39,8 @@ bool finiteOk(double v, const char* field, InputResult& result) {
 
 }  // namespace
 
-InputResult checkJointState(const tr::JointState& m, const char* robot, std::size_t dof, double period_s) {
+InputResult checkJointState(const tr::JointState& m, const char* robot, std::size_t dof, double period_s,
+                            bool lockstep) {
   if (!robotMatches(m.robot, robot))
     return InputResult::make(Verdict::kRejected, "joint_state: robot \"%s\", expected \"%s\"", m.robot.c_str(), robot);
   InputResult r;
@@ -58,6 +59,18 @@ InputResult checkJointState(const tr::JointState& m, const char* robot, std::siz
   if (m.supervisor_state > tr::supervisor::kFault)
     return InputResult::make(Verdict::kRejected, "joint_state.supervisor_state: %u, expected 0..4",
                              static_cast<unsigned>(m.supervisor_state));
+  // t is the bridge's own clock (step * period, not the driver's hardware time): anything else is not from it.
+  const double expected_t = static_cast<double>(m.step) * period_s;
+  if (!(std::fabs(m.t - expected_t) <= kJointStateTimeTolerance + 1e-12 * std::fabs(expected_t)))
+    return InputResult::make(Verdict::kRejected, "joint_state.t: %.9g s, expected step * period = %.9g s (+-%g s)",
+                             m.t, expected_t, kJointStateTimeTolerance);
+  if (m.safety_reason > tr::reason::kStopSpeedIncrease)
+    return InputResult::make(Verdict::kRejected, "joint_state.safety_reason: %u, expected 0..%u (a REASON_*)",
+                             static_cast<unsigned>(m.safety_reason), static_cast<unsigned>(tr::reason::kStopSpeedIncrease));
+  if (m.lockstep != lockstep)
+    return InputResult::make(Verdict::kRejected, "joint_state.lockstep: %s, expected %s (this service runs %s)",
+                             m.lockstep ? "true" : "false", lockstep ? "true" : "false",
+                             lockstep ? "lockstep" : "real time");
   return InputResult::accept();
 }
 

@@ -35,7 +35,53 @@ void TrajectoryCore::setDetail(const char* format, ...) {
   va_start(arguments, format);
   std::vsnprintf(text, sizeof text, format, arguments);
   va_end(arguments);
-  detail_.assignTruncated(text);
+  base_detail_.assignTruncated(text);
+  composeDetail();
+  ++status_version_;
+}
+
+// The detail: the last answer or event, and while a second joint_state writer is refused, a note naming it
+// (appended, so that `rmc goal` still reads "following goal N" / "goal N refused" at its start).
+void TrajectoryCore::composeDetail() {
+  if (second_writer_shown_ == 0) {
+    detail_ = base_detail_;
+    return;
+  }
+  formatText(detail_, "%s; a second joint_state writer (writer %016llx) is refused: another bridge or a rogue "
+                      "participant (counted in samples_rejected)",
+             base_detail_.c_str(), static_cast<unsigned long long>(second_writer_shown_));
+}
+
+// A goal's answer (the status detail `rmc goal` waits for) and its log lines: the first kGoalAnswerBurst at once,
+// then at most one per second; the detail always holds the newest answer, and tick() publishes one held back.
+bool TrajectoryCore::answerGoal(std::int64_t now_ns, const char* format, ...) {
+  char text[tr::Text::kCapacity + 1];
+  va_list arguments;
+  va_start(arguments, format);
+  std::vsnprintf(text, sizeof text, format, arguments);
+  va_end(arguments);
+  base_detail_.assignTruncated(text);
+  composeDetail();
+  std::int64_t suppressed = 0;
+  if (!goal_answers_.allow(now_ns, suppressed)) return false;
+  if (suppressed > 0) spdlog::warn("goals: {} answers not logged since the last line ({} goals in all)", suppressed, goal_answers_.total());
+  ++status_version_;
+  return true;
+}
+
+void TrajectoryCore::tick(std::int64_t now_ns) {
+  std::int64_t suppressed = 0;
+  if (goal_answers_.summary(now_ns, suppressed)) {
+    spdlog::warn("goals: {} answers not logged since the last line ({} goals in all); the last: {}", suppressed,
+                 goal_answers_.total(), base_detail_.c_str());
+    ++status_version_;   // the newest answer, held back
+  }
+  if (config_.lockstep || session_ == 0) return;
+  const std::uint64_t writer = bridge_.secondWriterActive(now_ns) ? bridge_.reportedSecondWriter(now_ns) : 0;
+  if (writer == second_writer_shown_) return;
+  second_writer_shown_ = writer;
+  service_state_ = writer ? tr::service_state::kDegraded : tr::service_state::kRunning;
+  composeDetail();
   ++status_version_;
 }
 
@@ -90,7 +136,8 @@ void TrajectoryCore::produce(std::int64_t step, double t) {
 
 InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t now_ns) {
   out_count_ = 0;
-  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s);
+  InputResult check = checkJointState(m, config_.robot.c_str(), static_cast<std::size_t>(n_), config_.period_s,
+                                      config_.lockstep);
   if (!check.accepted()) return check;
   if (bridge_.offer(writer, now_ns) == WriterFollower::Decision::kSecondWriter)
     return InputResult::make(Verdict::kSecondWriter,
@@ -112,7 +159,7 @@ InputResult TrajectoryCore::onJointState(const tr::JointState& m, std::uint64_t 
     protective_stops_ = m.protective_stops;
     stopping_seen_ = false;
     stop_hold_ = traj::ProtectiveStopHold{};
-    service_state_ = tr::service_state::kRunning;
+    service_state_ = second_writer_shown_ ? tr::service_state::kDegraded : tr::service_state::kRunning;
     setDetail("following bridge session %08x", session_);
     // Real time, the bridge restarted: the robot is wherever it is now, not at the start, so hold it there.
     if (restarted && !config_.lockstep) holdMeasured("the bridge restarted (new session)");
@@ -156,9 +203,9 @@ std::size_t TrajectoryCore::takeSetpoints(std::array<tr::Setpoint, 2>& out) {
   return count;
 }
 
-InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t /*now_ns*/) {
+InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t now_ns) {
   auto refuse = [&](const std::string& why) {
-    setDetail("goal %u refused: %s", goal.goal_id, why.c_str());
+    answerGoal(now_ns, "goal %u refused: %s", goal.goal_id, why.c_str());
     return InputResult::make(Verdict::kRejected, "goal %u from \"%s\" refused: %s", goal.goal_id, goal.issuer.c_str(),
                              why.c_str());
   };
@@ -211,12 +258,14 @@ InputResult TrajectoryCore::onGoal(const tr::Goal& goal, std::int64_t /*now_ns*/
   // Positions, velocities and accelerations finite and within the limits, at all times (a sine is not
   // stretched: an amplitude of 1e-300 at 1e300 Hz has finite positions and an infinite acceleration).
   if (std::string e = traj::checkReference(*next, model, config_.limits, "goal"); !e.empty()) return refuse(e);
-  for (const traj::TimeScaling& scaling : next->timeScaling()) spdlog::warn("goal {}: {}", goal.goal_id, scaling.message);
   trajectory_ = std::move(next);
   goal_id_ = goal.goal_id;
-  spdlog::info("goal {} from \"{}\" accepted (kind {}, from t = {:.3f} s)", goal.goal_id, goal.issuer.str(),
-               static_cast<int>(goal.kind), start_time);
-  setDetail("following goal %u", goal.goal_id);
+  if (answerGoal(now_ns, "following goal %u", goal.goal_id)) {   // rate-limited with the status line
+    for (const traj::TimeScaling& scaling : trajectory_->timeScaling())
+      spdlog::warn("goal {}: {}", goal.goal_id, scaling.message);
+    spdlog::info("goal {} from \"{}\" accepted (kind {}, from t = {:.3f} s)", goal.goal_id, goal.issuer.str(),
+                 static_cast<int>(goal.kind), start_time);
+  }
   return InputResult::accept();
 }
 

@@ -23,6 +23,7 @@
 
 #include "rmc/bridge/safety_supervisor.hpp"
 #include "rmc/core/input_check.hpp"
+#include "rmc/core/rate_limited_log.hpp"
 #include "rmc/dynamics/model.hpp"
 
 namespace rmc::bridge {
@@ -87,7 +88,19 @@ class BridgeCore {
   std::int64_t commandArrivalNs() const { return command_arrival_ns_; }
   bool lastCycleClamped() const { return clamped_; }
 
-  rmc::core::InputResult onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step);
+  // A safety request (real time: taken in the loop). One from an issuer not in safety_requesters is refused: the
+  // first kRefusedRequestBurst of them each with a safety event (REJECTED_PEER), then one event per second
+  // summarising how many (flushRefusals); a refused request beyond those costs a comparison and a count, and its
+  // verdict carries the text of the last reported refusal (no formatting). `now_ns`: the bridge's clock
+  // (without it, step * period).
+  rmc::core::InputResult onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step, std::int64_t now_ns);
+  rmc::core::InputResult onSafetyRequest(const tr::SafetyRequest& request, std::int64_t step) {
+    return onSafetyRequest(request, step, static_cast<std::int64_t>(static_cast<double>(step) * config_.period_s * 1e9));
+  }
+  // Once per cycle: the summary event of the refused requests not reported one by one, at most one per second.
+  void flushRefusals(std::int64_t step, std::int64_t now_ns);
+  static constexpr int kRefusedRequestBurst = 5;
+  std::int64_t refusedRequests() const { return refused_requests_.total(); }
   void livelinessLost(std::int64_t step);   // the commanding controllers' writers lost liveliness
   void driverError(std::int64_t step, const char* what);
 
@@ -143,6 +156,11 @@ class BridgeCore {
   std::array<SupervisorEvent, 64> events_{};
   std::size_t event_head_ = 0, event_count_ = 0;
   std::uint32_t protective_stops_ = 0;
+  // Refused safety requests (rate-limited events).
+  rmc::core::RateLimitedLog refused_requests_{kRefusedRequestBurst, 1'000'000'000};
+  tr::Text last_refusal_;          // the last reported refusal (the verdict of the ones not reported)
+  tr::Name last_refused_issuer_;   // the last refused issuer (the summary names it)
+  std::string requesters_text_;    // "operator, rmc-safety-*" (formatted once)
 };
 
 }  // namespace rmc::bridge

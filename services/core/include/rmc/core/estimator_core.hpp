@@ -54,7 +54,7 @@ class EstimatorCore {
   // The estimate of the pending joint_state (lockstep: of the next step, in order), when it can be computed.
   // True when `out` was filled; call again until false.
   bool step(std::int64_t now_ns, tr::Estimate& out);
-  void tick(std::int64_t now_ns);   // input watchdogs
+  void tick(std::int64_t now_ns);   // input watchdogs; a second joint_state / setpoint writer: DEGRADED, naming it
 
   std::uint8_t state() const { return state_; }
   const tr::Text& detail() const { return detail_; }
@@ -81,6 +81,8 @@ class EstimatorCore {
   void freeze(const char* reason);
   void installChange(std::int64_t k);
   void setState(std::uint8_t state);
+  void setDetailState(std::uint8_t state);   // a new detail (not a second writer's) and state
+  void noteSecondWriters(std::int64_t now_ns);
 
   EstimatorCoreConfig config_;
   int n_;
@@ -106,6 +108,8 @@ class EstimatorCore {
   std::uint8_t state_ = 0;
   tr::Text detail_;
   std::uint64_t status_version_ = 0;
+  const char* second_writer_topic_ = nullptr;   // the second writer the status names (null: none)
+  std::uint64_t second_writer_shown_ = 0;
 };
 
 }  // namespace rmc::core

@@ -49,9 +49,13 @@ inline void formatText(tr::Text& out, const char* format, ...) {
   out.assignTruncated(text);
 }
 
-// Robot name, sizes and finiteness of every sequence, and the period of a joint_state; the first problem names
-// the field and the expected value. No allocation.
-InputResult checkJointState(const tr::JointState& m, const char* robot, std::size_t dof, double period_s);
+// Robot name, sizes and finiteness of every sequence, and of a joint_state: the period (the deployment's), t
+// (the bridge's own clock: t = step * period, rmc-bridge's beginStep; within kJointStateTimeTolerance), the
+// supervisor state and safety_reason within their enums, the lockstep flag equal to `lockstep` (this service's
+// mode). The first problem names the field and the expected value. No allocation.
+inline constexpr double kJointStateTimeTolerance = 1e-6;   // [s], plus 1e-12 of |step * period|
+InputResult checkJointState(const tr::JointState& m, const char* robot, std::size_t dof, double period_s,
+                            bool lockstep);
 InputResult checkSetpoint(const tr::Setpoint& m, const char* robot, std::size_t dof);
 InputResult checkEstimate(const tr::Estimate& m, const char* robot, std::size_t dof);
 InputResult checkTorqueCommand(const tr::TorqueCommand& m, const char* robot, std::size_t dof);

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "rmc/core/input_check.hpp"
+#include "rmc/core/rate_limited_log.hpp"
 #include "rmc/core/writer_follower.hpp"
 #include "rmc/dynamics/model.hpp"
 #include "rmc/trajectory/protective_stop_hold.hpp"
@@ -51,7 +52,14 @@ class TrajectoryCore {
   std::size_t takeSetpoints(std::array<tr::Setpoint, 2>& out);
 
   // A goal: accepted (it drives the setpoints from its start time) or refused with the reason.
+  // Its answer is the status detail ("following goal N", "goal N refused: why"); the first kGoalAnswerBurst
+  // answers and their log lines go out at once, then at most one per second (tick() publishes the newest one
+  // held back): a flood of goals does not publish a status or log a line per goal.
   InputResult onGoal(const tr::Goal& goal, std::int64_t now_ns);
+  static constexpr int kGoalAnswerBurst = 5;
+  // Housekeeping: publishes a held-back goal answer; real time: a second joint_state writer heard within the
+  // last second makes the status DEGRADED with a note naming it (at most one change of the writer named per s).
+  void tick(std::int64_t now_ns);
 
   std::uint8_t state() const { return service_state_; }
   const tr::Text& detail() const { return detail_; }
@@ -71,6 +79,8 @@ class TrajectoryCore {
   void startConfigured();  // the configured trajectory from the measured position (first joint_state)
   void produce(std::int64_t step, double t);
   void setDetail(const char* format, ...) __attribute__((format(printf, 2, 3)));
+  bool answerGoal(std::int64_t now_ns, const char* format, ...) __attribute__((format(printf, 3, 4)));
+  void composeDetail();
 
   TrajectoryCoreConfig config_;
   int n_;
@@ -89,8 +99,10 @@ class TrajectoryCore {
   bool started_ = false, stopping_seen_ = false;
   std::int64_t last_step_ = -1;
   std::uint8_t service_state_ = 0;
-  tr::Text detail_;
+  tr::Text detail_, base_detail_;   // detail_ = base_detail_ (+ the second writer's note)
   std::uint64_t status_version_ = 0;
+  std::uint64_t second_writer_shown_ = 0;   // the second joint_state writer the detail names (0: none)
+  RateLimitedLog goal_answers_{kGoalAnswerBurst, 1'000'000'000};
 };
 
 }  // namespace rmc::core

@@ -29,6 +29,7 @@ class WriterFollower {
     }
     ++second_writer_samples_;
     last_second_ns_ = now_ns;
+    second_writer_ = writer;
     return Decision::kSecondWriter;
   }
   void reset() { followed_ = false; }
@@ -39,6 +40,16 @@ class WriterFollower {
   std::int64_t lastSampleNs() const { return last_ns_; }
   std::int64_t adoptions() const { return adoptions_; }
   std::int64_t secondWriterSamples() const { return second_writer_samples_; }
+  std::uint64_t secondWriter() const { return second_writer_; }   // the last refused writer
+  // The second writer a status detail names: the last refused one, changed at most once per `every_ns`, so that
+  // several rogues taking turns do not change the status (and log a status line) per sample.
+  std::uint64_t reportedSecondWriter(std::int64_t now_ns, std::int64_t every_ns = 1'000'000'000) {
+    if (reported_ != second_writer_ && (reported_ns_ < 0 || now_ns - reported_ns_ >= every_ns)) {
+      reported_ = second_writer_;
+      reported_ns_ = now_ns;
+    }
+    return reported_;
+  }
   // A second writer was heard within the last `window_ns`.
   bool secondWriterActive(std::int64_t now_ns, std::int64_t window_ns = 1'000'000'000) const {
     return second_writer_samples_ > 0 && now_ns - last_second_ns_ <= window_ns;
@@ -47,7 +58,8 @@ class WriterFollower {
  private:
   std::int64_t takeover_ns_;
   bool followed_ = false;
-  std::uint64_t writer_ = 0;
+  std::uint64_t writer_ = 0, second_writer_ = 0, reported_ = 0;
+  std::int64_t reported_ns_ = -1;
   std::int64_t last_ns_ = 0, last_second_ns_ = 0;
   std::int64_t adoptions_ = 0, second_writer_samples_ = 0;
 };
