@@ -1,6 +1,7 @@
 #include "recorder/recorder.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -130,6 +131,16 @@ struct RecordAssembler::Window {
   Slot& at(std::int64_t step) { return slots[static_cast<std::size_t>(step) % slots.size()]; }
   std::int64_t size() const { return static_cast<std::int64_t>(slots.size()); }
   rmc::core::WriterFollower trajectory, estimator;  // one writer per topic (a restarted one is adopted)
+  // One writer per controller id, as the bridge binds them: the first writer heard of an id; another writer
+  // with that id is refused while the bound one commanded within the takeover time (in the bridge's steps).
+  struct CommandBinding {
+    tr::Name id;
+    std::uint64_t writer = 0;
+    std::int64_t last_step = 0;  // the newest joint_state step when it was last heard
+  };
+  std::array<CommandBinding, 16> bindings{};
+  std::size_t binding_count = 0;
+  std::int64_t newest_state = -1;  // the newest joint_state step of the followed bridge
 };
 
 // V against the plant's truth, computed here, where the truth is (the controller never has it): a shadow of
@@ -169,6 +180,8 @@ RecordAssembler::RecordAssembler(const RecorderSetup& setup, std::ostream* csv, 
       2, std::min<std::size_t>(options_.window_steps, static_cast<std::size_t>(steps_) + 2));
   window_->slots.resize(window);
   options_.chunk_rows = std::max<std::size_t>(1, options_.chunk_rows);
+  command_takeover_steps_ = std::max<std::int64_t>(
+      1, std::llround(std::max(0.0, options_.command_takeover_s) / std::max(1e-9, setup.period_s)));
   chunk_->dof = n_;
 
   rmc::core::ControllerCoreConfig config;
@@ -233,7 +246,8 @@ void RecordAssembler::adoptSession(std::uint32_t session, std::uint64_t writer) 
 
 void RecordAssembler::onJointState(const tr::JointState& m, std::uint64_t writer, std::int64_t /*now_ns*/) {
   const rmc::core::InputResult check =
-      rmc::core::checkJointState(m, setup_.robot.c_str(), static_cast<std::size_t>(n_), setup_.period_s);
+      rmc::core::checkJointState(m, setup_.robot.c_str(), static_cast<std::size_t>(n_), setup_.period_s,
+                                   lockstep_);
   if (!check.accepted()) return refuse(check.why.str());
   if (session_ == 0) {
     adoptSession(m.session, writer);
@@ -243,6 +257,7 @@ void RecordAssembler::onJointState(const tr::JointState& m, std::uint64_t writer
                   m.session, static_cast<long long>(m.step),
                   writer != bridge_writer_ ? "a second writer" : "the followed writer", session_));
   }
+  window_->newest_state = std::max(window_->newest_state, m.step);
   Slot* slot = slotFor(m.step, "joint_state");
   if (!slot) return;
   slot->state = m;
@@ -299,10 +314,9 @@ void RecordAssembler::onEstimate(const tr::Estimate& m, std::uint64_t writer, st
 }
 
 void RecordAssembler::onCommand(const tr::TorqueCommand& m,
-                                std::uint64_t /*writer*/,
+                                std::uint64_t writer,
                                 std::int64_t /*now_ns*/) {
-  // The bridge binds controller ids to writers; here the configured id and the strength say which command
-  // counts.
+  // The configured ids, one writer per id (as the bridge), and the strength say which command counts.
   const rmc::core::InputResult check =
       rmc::core::checkTorqueCommand(m, setup_.robot.c_str(), static_cast<std::size_t>(n_));
   if (!check.accepted()) return refuse(check.why.str());
@@ -318,6 +332,30 @@ void RecordAssembler::onCommand(const tr::TorqueCommand& m,
     return refuse(formatted("torque_command.step: %lld, expected >= 0", static_cast<long long>(m.step)));
   if (session_ != 0 && m.session != session_)
     return refuse(formatted("torque_command: session %08x, expected %08x", m.session, session_));
+  // The command the bridge applied: the bridge binds each controller id to the first writer it heard and
+  // refuses a second writer with that id (a rogue claiming a configured id with a higher strength), so the
+  // record does the same (joint_state does not say which writer commanded). Time is the bridge's steps (the
+  // newest joint_state), not this process's clock: a recorder that polls late does not hand the id to a rogue.
+  const std::int64_t clock = std::max<std::int64_t>(0, window_->newest_state);
+  Window::CommandBinding* binding = nullptr;
+  for (std::size_t i = 0; i < window_->binding_count; ++i)
+    if (window_->bindings[i].id == m.controller_id) binding = &window_->bindings[i];
+  if (!binding) {
+    if (window_->binding_count == window_->bindings.size())
+      return refuse(formatted("torque_command: controller id \"%s\": more than %zu controller ids in one run",
+                              m.controller_id.c_str(), window_->bindings.size()));
+    binding = &window_->bindings[window_->binding_count++];
+    binding->id = m.controller_id;
+    binding->writer = writer;
+  } else if (binding->writer != writer) {
+    if (clock - binding->last_step <= command_takeover_steps_)
+      return refuse(formatted("torque_command: a second writer (writer %016llx) uses the controller id \"%s\" of "
+                              "writer %016llx (refused, as the bridge refuses it)",
+                              static_cast<unsigned long long>(writer), m.controller_id.c_str(),
+                              static_cast<unsigned long long>(binding->writer)));
+    binding->writer = writer;  // the controller restarted (its id silent for the takeover time)
+  }
+  binding->last_step = clock;
   Slot* slot = slotFor(m.step, "torque_command");
   if (!slot) return;
   // Hot standby: the bridge applies the strongest controller that answered a step.

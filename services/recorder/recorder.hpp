@@ -12,7 +12,8 @@
 // sizes, finite, the deployment's period) of the bridge session the recorder follows (the first valid
 // joint_state's writer and session; a second joint_state writer, another session, a late or an out-of-range
 // step is refused and counted), setpoints of one trajectory generator, estimates of one estimator, commands
-// of the configured controller ids (the strongest of a step counts).
+// of the configured controller ids, one writer per id as the bridge binds them (a second writer using a
+// recorded id is refused; the strongest of a step counts).
 //
 // Real time, a row for every step whose joint_state k and k+1 arrived (the bridge's steps), whatever else is
 // missing (a service died, a sample was lost):
@@ -73,6 +74,10 @@ struct RecorderOptions {
   std::vector<std::string> controllers;  // controller ids whose commands count (empty: any)
   std::size_t window_steps = kRecordWindowSteps;
   std::size_t chunk_rows = 512;  // rows per CSV write
+  // A second writer of a controller id is refused while the id's writer was heard within this time of the
+  // bridge's steps (the bridge itself adopts a new writer after 50 ms of silence; the recorder polls and may
+  // take a batch late, so its window is longer).
+  double command_takeover_s = 0.5;
 };
 
 // A supervisor state change as the record shows it (safety_state of row `row` = joint_state row+1).
@@ -139,6 +144,7 @@ class RecordAssembler {
   std::string first_missing_;  // lockstep: the first missing sample of a skipped row
   std::uint32_t session_ = 0;
   std::uint64_t bridge_writer_ = 0;
+  std::int64_t command_takeover_steps_ = 500;
   std::uint64_t refused_ = 0, late_ = 0;
   std::string first_refusal_;
   std::vector<SupervisorChange> changes_;

@@ -53,6 +53,7 @@ tr::JointState state(const svc::RecorderSetup& s,
   m.step = k;
   m.t = static_cast<double>(k) * s.period_s;
   m.period = s.period_s;
+  m.lockstep = s.mode == tr::Mode::kLockstep;  // as the bridge fills it
   const int n = dof(s);
   m.q.resize(n);
   m.qd.resize(n);
@@ -351,6 +352,41 @@ TEST(RecordAssembler, TheStrongestConfiguredControllerCounts) {
   EXPECT_EQ(csv.at(1, "saturated"), 0.0);
   EXPECT_EQ(csv.at(2, "saturated"), 1.0);
   EXPECT_NE(a.firstRefusal().find("\"intruder\""), std::string::npos) << a.firstRefusal();
+}
+
+// Issue 10 item 8: joint_state does not say which writer commanded, so the record follows what the bridge does:
+// each controller id is bound to its first writer, and a second writer using that id (a rogue with the configured
+// id and a higher strength, whose commands the bridge refuses) is refused, not recorded. Once the bound writer has
+// been silent for the takeover time (a restarted controller), the new writer is recorded.
+TEST(RecordAssembler, ASecondWriterOfARecordedControllerIdIsRefused) {
+  const svc::RecorderSetup s = makeSetup("planar2_pd_gravity.yaml", false, 2.0);  // real time, 2000 steps
+  std::ostringstream out;
+  svc::RecorderOptions options;
+  options.controllers = {"controller"};
+  svc::RecordAssembler a(s, &out, options);
+  constexpr std::uint64_t kRestarted = 43;
+  for (std::int64_t k = 0; k <= s.steps; ++k) {
+    const std::int64_t now = k * 1'000'000;
+    a.onJointState(state(s, k), kBridge, now);
+    if (k >= s.steps) continue;
+    a.onSetpoint(setpoint(s, k), kTrajectory, now);
+    // The rogue: the configured id, stronger, its commands say saturated; from step 1 on, before the real one.
+    if (k >= 1 && k < 1000) a.onCommand(command(s, k, "controller", 1000, true), kRogue, now);
+    if (k < 1000) a.onCommand(command(s, k, "controller", 100, false), kController, now);
+    // Both stop at step 1000; a new writer with the id (a restarted controller; its commands say saturated)
+    // appears at step 1600, 0.6 s later.
+    if (k >= 1600) a.onCommand(command(s, k, "controller", 100, true), kRestarted, now);
+  }
+  a.finish();
+  const Csv csv = parse(out.str());
+  ASSERT_EQ(csv.rows.size(), 2000u);
+  for (std::size_t k = 0; k < 1000; ++k)
+    ASSERT_EQ(csv.at(k, "saturated"), 0.0) << "row " << k << ": the rogue's command was recorded";
+  EXPECT_NE(a.firstRefusal().find("second writer"), std::string::npos) << a.firstRefusal();
+  EXPECT_NE(a.firstRefusal().find("\"controller\""), std::string::npos) << a.firstRefusal();
+  EXPECT_EQ(a.refused(), 999u);
+  for (std::size_t k = 1600; k < 2000; ++k)
+    ASSERT_EQ(csv.at(k, "saturated"), 1.0) << "row " << k << ": the restarted controller was not recorded";
 }
 
 TEST(RecordAssembler, RunBoundsAreCheckedAndNamed) {
