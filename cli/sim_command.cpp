@@ -193,6 +193,10 @@ int runSim(const SimOptions& o) {
     return 2;
   }
   for (const std::string& w : scenario.warnings) std::cerr << "rmc sim: warning: " << w << "\n";
+  if (std::string e = rmc::sim::checkSimSteps(scenario); !e.empty()) {
+    std::cerr << "rmc sim: " << o.scenario << ": 1 error\n  " << e << "\n";
+    return 2;
+  }
   rmc::sim::RunRecord record;
   std::unique_ptr<rmc::safety::BlackBox> black_box;
   try {

@@ -62,7 +62,7 @@ TEST(RobotFile, EveryProblemAtOnceNamingTheKey) {
       "controller: {scheme: no_such_scheme}\n"
       "trajectory: {max_acceleration: [1, 2]}\n"
       "driver: {options: 3}\n");
-  EXPECT_TRUE(hasError(errors, "rate_hz: expected a number > 0, got \"-1\"")) << ::testing::PrintToString(errors);
+  EXPECT_TRUE(hasError(errors, "rate_hz: expected a number >= 1 and <= 100000, got \"-1\"")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "plnat: unknown key")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "controller.scheme: unknown scheme \"no_such_scheme\"")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "trajectory.max_acceleration: expected a number >= 0 or a list of 7 numbers"))
@@ -146,6 +146,7 @@ tr::JointState state(std::uint32_t session, std::int64_t step, const Eigen::Vect
   m.qd.assign(Eigen::VectorXd::Zero(q.size()));
   m.tau_measured.assign(Eigen::VectorXd::Zero(q.size()));
   m.supervisor_state = supervisor;
+  m.lockstep = true;  // the cores below run lockstep
   return m;
 }
 

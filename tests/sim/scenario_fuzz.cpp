@@ -100,9 +100,16 @@ TEST(ScenarioFuzz, EveryMutationIsRefusedWithAMessageOrRunsWithFiniteTorquesWith
       for (const std::string& error : e.errors()) EXPECT_FALSE(error.empty());
       continue;
     }
-    // Bounded work: a few steps of whatever loaded (the loader has already refused unbounded runs).
+    // What loaded is a run rmc sim accepts: at least one step, at most kMaxSimSteps (the loader refuses zero-step
+    // runs; rmc sim refuses longer ones, checkSimSteps).
+    ASSERT_GE(scenario.steps(), 1);
+    if (!rmc::sim::checkSimSteps(scenario).empty()) {
+      ++refused;
+      continue;
+    }
+    // Bounded test time: the first 20 steps of it.
     scenario.duration_s = std::min(scenario.duration_s, 20.0 / scenario.rate_hz);
-    if (scenario.steps() < 1) continue;
+    ASSERT_GE(scenario.steps(), 1);
     rmc::sim::RunRecord record;
     try {
       record = rmc::sim::runScenario(scenario);

@@ -274,7 +274,7 @@ TEST(ScenarioLoading, SetOverridesValuesByKeyPath) {
   // Overrides are validated like the file.
   const std::vector<std::string> errors =
       errorsOf(yaml, {"plant.payload.mass=heavy", "duration_s", "duration_s.x=1"});
-  EXPECT_TRUE(anyStartsWith(errors, "plant.payload.mass: expected a number >= 0, got \"heavy\""))
+  EXPECT_TRUE(anyStartsWith(errors, "plant.payload.mass: expected a number >= 0 and <= 1000, got \"heavy\""))
       << joinedErrors(errors);
   EXPECT_TRUE(anyStartsWith(errors, "--set duration_s: expected key.path=value")) << joinedErrors(errors);
   EXPECT_TRUE(anyStartsWith(errors, "--set duration_s.x: duration_s is not a map")) << joinedErrors(errors);
@@ -296,15 +296,15 @@ controller: {scheme: test_pd_gravity, kv: [1, 2, 3], kq: 1, kp: soft}
 estimator: {initial: maybe}
 )");
   const std::vector<std::string> expected{
-      "duration_s: expected a number > 0, got \"-1\"",
-      "rate_hz: expected a number > 0, got \"fast\"",
+      "duration_s: expected a number > 0 and <= 1e+06, got \"-1\"",
+      "rate_hz: expected a number >= 1 and <= 100000, got \"fast\"",
       "colour: unknown key (expected one of: robot, ",
       "plant.paylod: unknown key",
-      "plant.payload.mass: expected a number >= 0, got \"heavy\"",
+      "plant.payload.mass: expected a number >= 0 and <= 1000, got \"heavy\"",
       "plant.payload.link: unknown link \"link9\" (moving links: link1, link2",
-      "plant.initial_q: expected a number or a list of 2 numbers (one per joint: joint1, joint2), got a list "
-      "of 3",
-      "plant.friction.viscous[1] (joint joint2): expected a number >= 0, got \"-0.2\"",
+      "plant.initial_q: expected a number >= -1000 and <= 1000 or a list of 2 numbers (one per joint: joint1, "
+      "joint2), got a list of 3",
+      "plant.friction.viscous[1] (joint joint2): expected a number >= 0 and <= 10000, got \"-0.2\"",
       "trajectory.quintic.duration_s: required",
       "controller.kv: has 3 values, expected 1 or 2 (one per joint)",
       "controller.kq: unknown parameter (expected one of: kp, kv, tau_max)",
@@ -431,8 +431,11 @@ TEST(ScenarioErrors, ASecondYamlDocumentIsAnError) {
 }
 
 TEST(ScenarioErrors, ANonFinitePlantStateEndsTheRunWithAnErrorNamingTheJoint) {
-  // Accepted by the loader (finite numbers), but the plant's state overflows at once.
-  const Scenario s = load(std::string(kMinimalPlanar2) + "plant: {disturbance_torque: [1e308, 1e308]}\n");
+  // The loader refuses a disturbance beyond its plausible range (+-1e4 N m)...
+  EXPECT_THROW(load(std::string(kMinimalPlanar2) + "plant: {disturbance_torque: [1e308, 1e308]}\n"), ScenarioError);
+  // ...and a plant state that overflows all the same (here set past the loader) ends the run naming the joint.
+  Scenario s = load(std::string(kMinimalPlanar2));
+  s.disturbance_torque.setConstant(1e308);
   try {
     rmc::sim::RunOptions unsupervised;
     unsupervised.supervised = false;

@@ -112,9 +112,9 @@ TEST(SimCli, BadValuesExitNonZeroWithEveryErrorOnStderr) {
       true);
   EXPECT_EQ(r.exit_code, 2);
   for (const char* e :
-       {"plant.payload.mass: expected a number >= 0, got \"heavy\"",
-        "duration_s: expected a number > 0, got \"-2\"", "controller.scheme: unknown scheme \"nope\"",
-        "plant.initial_q: expected a number or a list of 2 numbers"}) {
+       {"plant.payload.mass: expected a number >= 0 and <= 1000, got \"heavy\"",
+        "duration_s: expected a number > 0 and <= 1e+06, got \"-2\"", "controller.scheme: unknown scheme \"nope\"",
+        "plant.initial_q: expected a number >= -1000 and <= 1000 or a list of 2 numbers"}) {
     EXPECT_NE(r.out.find(e), std::string::npos) << e << "\nin:\n" << r.out;
   }
   const Result missing = run("sim " + kScenarios + "/no_such_scenario.yaml", true);

@@ -671,13 +671,21 @@ TEST(ScenarioTrajectoryKeys, TooShortMotionsAreStretchedWithAWarningNamingTheKey
                             "trajectory.waypoints.duration_s (segment 1, to points[1]): "))
       << joinedLines(w_total.warnings);
 
-  // A sine is never rescaled; exceeding the limits is a warning.
-  const Scenario sine = loadScenarioString(
-      pandaScenario(std::string("  sine: {center: ") + kPandaHome + ", amplitude: 0.1, frequency_hz: 5}\n"),
-      kRobots);
+  // A sine is never rescaled: beyond the limits it is refused, as the trajectory generator refuses it (issue 10
+  // item 1); with respect_limits: false rmc sim runs it with a warning.
+  const std::string fast_sine = std::string("  sine: {center: ") + kPandaHome + ", amplitude: 0.1, frequency_hz: 5}\n";
+  EXPECT_TRUE(anyStartsWith(errorsOf(pandaScenario(fast_sine)), "trajectory.sine: joint panda_joint1 peaks at 3.14159 rad/s"));
+  const Scenario sine = loadScenarioString(pandaScenario(fast_sine + "  respect_limits: false\n"), kRobots);
   EXPECT_TRUE(
       anyStartsWith(trajectoryWarnings(sine), "trajectory.sine: joint panda_joint1 peaks at 3.14159 rad/s"))
       << joinedLines(sine.warnings);
+  // The issue's sine (1e-300 rad at 1e300 Hz, an acceleration of 3.9e301 rad/s^2): beyond the plausible frequencies.
+  const std::string overflow = std::string("  sine: {center: ") + kPandaHome +
+                               ", amplitude: [0, 0, 0, 0, 0, 0, 1e-300], frequency_hz: [0, 0, 0, 0, 0, 0, 1e300]}\n";
+  EXPECT_TRUE(anyStartsWith(errorsOf(pandaScenario(overflow)),
+                            "trajectory.sine.frequency_hz[6] (joint panda_joint7): expected a number >= 0 and <= 10000, "
+                            "got \"1e300\""))
+      << joinedLines(errorsOf(pandaScenario(overflow)));
 }
 
 TEST(ScenarioTrajectoryKeys, ExistingScenariosLoadAndAreNotStretched) {
@@ -714,16 +722,16 @@ TEST(ScenarioTrajectoryErrors, BadWaypointsAreReportedWithTheirKeyPathsAllAtOnce
       "trajectory.respect_limits: expected true or false, got \"maybe\"",
       "trajectory.max_acceleration: expected a number >= 0 or a list of 7 numbers (one per joint: "
       "panda_joint1",
-      "trajectory.waypoints.points[0]: expected a number or a list of 7 numbers (one per joint: "
+      "trajectory.waypoints.points[0]: expected a number >= -1000 and <= 1000 or a list of 7 numbers (one per joint: "
       "panda_joint1, ",
       "trajectory.waypoints.points[1]: joint panda_joint4 = 0.5 rad is outside its limits [-3.0718, -0.0698] "
       "rad",
-      "trajectory.waypoints.points[2][3] (joint panda_joint4): expected a number, got \"abc\"",
+      "trajectory.waypoints.points[2][3] (joint panda_joint4): expected a number >= -1000 and <= 1000, got \"abc\"",
       "trajectory.waypoints.points[3]: joint panda_joint1 = 3.5 rad is outside its limits [-2.8973, 2.8973] "
       "rad",
-      "trajectory.waypoints.durations: expected a list of 4 numbers > 0 (one per segment; segment k ends at "
+      "trajectory.waypoints.durations: expected a list of 4 numbers > 0 and <= 1e+06 (one per segment; segment k ends at "
       "points[k]), got a list of 3",
-      "trajectory.waypoints.dwell_s: expected a number >= 0, got \"-1\""};
+      "trajectory.waypoints.dwell_s: expected a number >= 0 and <= 1e+06, got \"-1\""};
   for (const std::string& e : expected)
     EXPECT_TRUE(anyStartsWith(errors, e)) << e << "\nin:\n" << joinedLines(errors);
   EXPECT_EQ(errors.size(), expected.size()) << joinedLines(errors);
@@ -737,7 +745,7 @@ TEST(ScenarioTrajectoryErrors, MissingOrConflictingTimesAndOtherKinds) {
                     "trajectory.waypoints: give durations (one per segment) or duration_s (the total), "
                     "not both"));
   EXPECT_TRUE(anyStartsWith(errorsOf(pandaScenario(points + "    durations: [0]\n")),
-                            "trajectory.waypoints.durations[0]: expected a number > 0, got \"0\""));
+                            "trajectory.waypoints.durations[0]: expected a number > 0 and <= 1e+06, got \"0\""));
   EXPECT_TRUE(anyStartsWith(errorsOf(pandaScenario("  waypoints: {durations: [1]}\n")),
                             "trajectory.waypoints.points: required"));
   EXPECT_TRUE(anyStartsWith(errorsOf(pandaScenario("  waypoints: {points: [], duration_s: 1}\n")),

@@ -186,7 +186,7 @@ void readTrajectorySection(const YAML::Node& node, const std::optional<dyn::Mode
   };
 
   if (node["start_time_s"]) {
-    if (const auto t = check.number(node["start_time_s"], "trajectory.start_time_s", kNonNegative))
+    if (const auto t = check.number(node["start_time_s"], "trajectory.start_time_s", kTime))
       spec.start_time_s = *t;
   }
   if (const YAML::Node respect = node["respect_limits"]) {
@@ -216,27 +216,27 @@ void readTrajectorySection(const YAML::Node& node, const std::optional<dyn::Mode
   if (const YAML::Node hold = node["hold"]) {
     spec.kind = TrajectoryKind::kHold;
     if (check.map(hold, "trajectory.hold", {"target"})) {
-      required(hold, "trajectory.hold", "target", kAnyNumber, spec.target);
+      required(hold, "trajectory.hold", "target", kPosition, spec.target);
       withinLimits(spec.target, "trajectory.hold.target", false);
     }
   } else if (const YAML::Node quintic = node["quintic"]) {
     spec.kind = TrajectoryKind::kQuintic;
     if (check.map(quintic, "trajectory.quintic", {"target", "duration_s"})) {
-      required(quintic, "trajectory.quintic", "target", kAnyNumber, spec.target);
+      required(quintic, "trajectory.quintic", "target", kPosition, spec.target);
       withinLimits(spec.target, "trajectory.quintic.target");
       if (!quintic["duration_s"]) {
         check.error("trajectory.quintic.duration_s", "required: the motion time in seconds (a number > 0)");
       } else if (const auto d =
-                     check.number(quintic["duration_s"], "trajectory.quintic.duration_s", kPositive)) {
+                     check.number(quintic["duration_s"], "trajectory.quintic.duration_s", kDuration)) {
         spec.duration_s = *d;
       }
     }
   } else if (const YAML::Node sine = node["sine"]) {
     spec.kind = TrajectoryKind::kSine;
     if (check.map(sine, "trajectory.sine", {"center", "amplitude", "frequency_hz"})) {
-      required(sine, "trajectory.sine", "center", kAnyNumber, spec.center);
-      required(sine, "trajectory.sine", "amplitude", kAnyNumber, spec.amplitude);
-      required(sine, "trajectory.sine", "frequency_hz", kNonNegative, spec.frequency_hz);
+      required(sine, "trajectory.sine", "center", kPosition, spec.center);
+      required(sine, "trajectory.sine", "amplitude", kPosition, spec.amplitude);
+      required(sine, "trajectory.sine", "frequency_hz", kFrequency, spec.frequency_hz);
       if (spec.center.size() == dof && spec.amplitude.size() == dof) {
         withinLimits(spec.center + spec.amplitude.cwiseAbs(), "trajectory.sine (center + |amplitude|)");
         withinLimits(spec.center - spec.amplitude.cwiseAbs(), "trajectory.sine (center - |amplitude|)");
@@ -260,7 +260,7 @@ void readTrajectorySection(const YAML::Node& node, const std::optional<dyn::Mode
       } else {
         for (std::size_t k = 0; k < points.size(); ++k) {
           const std::string what = element(points_path, k);
-          if (const auto q = check.perJoint(points[k], what, dof, joint_names, kAnyNumber)) {
+          if (const auto q = check.perJoint(points[k], what, dof, joint_names, kPosition)) {
             spec.waypoints.push_back(*q);
             withinLimits(*q, what);
           }
@@ -297,15 +297,15 @@ void readTrajectorySection(const YAML::Node& node, const std::optional<dyn::Mode
             "(or duration_s: the total motion time, split by each segment's largest joint displacement)");
       } else if (durations) {
         durations_given = true;
-        if (const auto d = perWaypoint(durations, child(path, "durations"), kPositive,
+        if (const auto d = perWaypoint(durations, child(path, "durations"), kDuration,
                                        "one per segment; segment k ends at points[k]", false)) {
           spec.segment_durations_s = *d;
         }
-      } else if (const auto d = check.number(total, child(path, "duration_s"), kPositive)) {
+      } else if (const auto d = check.number(total, child(path, "duration_s"), kDuration)) {
         spec.duration_s = *d;
       }
       if (const YAML::Node dwell = waypoints["dwell_s"]) {
-        if (const auto d = perWaypoint(dwell, child(path, "dwell_s"), kNonNegative, "one per waypoint", true))
+        if (const auto d = perWaypoint(dwell, child(path, "dwell_s"), kTime, "one per waypoint", true))
           spec.dwell_s = *d;
       }
     }
@@ -329,21 +329,31 @@ void readTrajectorySection(const YAML::Node& node, const std::optional<dyn::Mode
     check.error("trajectory", e.what());
     return;
   }
-  // Sines are excitation signals and are never rescaled: say so when one exceeds the limits.
-  if (spec.kind == TrajectoryKind::kSine && spec.respect_limits) {
+  // Sines are excitation signals and are never rescaled: one beyond the limits is refused, as the trajectory
+  // generator refuses it (checkReference); `respect_limits: false` lets rmc sim run it anyway (a warning), never a
+  // non-finite one.
+  if (spec.kind == TrajectoryKind::kSine) {
     for (int i = 0; i < dof; ++i) {
       const double omega = 2.0 * std::numbers::pi * spec.frequency_hz[i];
       const double velocity = std::abs(spec.amplitude[i]) * omega, acceleration = velocity * omega;
       const double velocity_limit = spec.limits.velocity[i], acceleration_limit = spec.limits.acceleration[i];
       std::ostringstream out;
-      if (velocity > velocity_limit)
+      const bool finite = std::isfinite(velocity) && std::isfinite(acceleration);
+      if (velocity > velocity_limit || !std::isfinite(velocity))
         out << " " << velocity << " rad/s (limit " << velocity_limit << " rad/s)";
-      if (acceleration > acceleration_limit)
-        out << (velocity > velocity_limit ? " and" : "") << " " << acceleration << " rad/s^2 (limit "
-            << acceleration_limit << " rad/s^2)";
-      if (!out.str().empty()) {
-        warnings.push_back("trajectory.sine: joint " + joint_names[static_cast<std::size_t>(i)] +
-                           " peaks at" + out.str() + "; sine trajectories are not rescaled");
+      if (acceleration > acceleration_limit || !std::isfinite(acceleration))
+        out << (out.str().empty() ? "" : " and") << " " << acceleration << " rad/s^2 (limit " << acceleration_limit
+            << " rad/s^2)";
+      if (out.str().empty()) continue;
+      const std::string what = "trajectory.sine: joint " + joint_names[static_cast<std::size_t>(i)] + " peaks at" +
+                               out.str();
+      if (spec.respect_limits || !finite) {
+        check.errors.push_back(what + "; a sine is never rescaled: expected a smaller amplitude or frequency" +
+                               (finite ? " (or trajectory.respect_limits: false, rmc sim only: the trajectory "
+                                         "generator refuses it)"
+                                       : std::string()));
+      } else {
+        warnings.push_back(what + "; sine trajectories are not rescaled (trajectory.respect_limits: false)");
       }
     }
   }
@@ -501,7 +511,7 @@ std::optional<dyn::Model> readRobotModel(const YAML::Node& root, const std::stri
     if (const auto g = check.numbers(root["gravity"], "gravity", 3, Bound{-1000.0, false, 1000.0})) s.gravity = *g;
   }
   if (root["rate_hz"]) {
-    if (const auto r = check.number(root["rate_hz"], "rate_hz", kPositive)) s.rate_hz = *r;
+    if (const auto r = check.number(root["rate_hz"], "rate_hz", kRate)) s.rate_hz = *r;
   }
   if (!root["robot"]) {
     check.error("robot", "required: the URDF of the controller's model");
@@ -530,7 +540,7 @@ RobotConfig loadRobotNode(YAML::Node root, const std::string& base_directory, co
     throw ConfigError(check.errors);
   }
   if (root["duration_s"]) {
-    if (const auto d = check.number(root["duration_s"], "duration_s", kPositive)) s.duration_s = *d;
+    if (const auto d = check.number(root["duration_s"], "duration_s", kDuration)) s.duration_s = *d;
   }
   std::optional<dyn::Model> model = readRobotModel(root, base_directory, check, s);
   readTrajectorySection(root["trajectory"], model, nullptr, false, check, s);

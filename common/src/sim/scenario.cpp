@@ -29,6 +29,8 @@ namespace dyn = rmc::dynamics;
 namespace ctl = rmc::control;
 namespace fs = std::filesystem;
 
+const Bound kInertia{-1000.0, false, 1000.0};  // [kg m^2]
+
 // Inertia about the COM: 3 numbers (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz) or a 3x3 list of rows.
 std::optional<Eigen::Matrix3d> readInertia(const YAML::Node& node, const std::string& path, Checker& check) {
   const std::string expected =
@@ -40,7 +42,7 @@ std::optional<Eigen::Matrix3d> readInertia(const YAML::Node& node, const std::st
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
   if (node.size() == 3 && node[0].IsSequence()) {
     for (std::size_t r = 0; r < 3; ++r) {
-      const std::optional<Eigen::VectorXd> row = check.numbers(node[r], element(path, r), 3);
+      const std::optional<Eigen::VectorXd> row = check.numbers(node[r], element(path, r), 3, kInertia);
       if (!row) return std::nullopt;
       inertia.row(static_cast<Eigen::Index>(r)) = row->transpose();
     }
@@ -49,7 +51,7 @@ std::optional<Eigen::Matrix3d> readInertia(const YAML::Node& node, const std::st
       return std::nullopt;
     }
   } else {
-    const std::optional<Eigen::VectorXd> v = check.numbers(node, path, node.size());
+    const std::optional<Eigen::VectorXd> v = check.numbers(node, path, node.size(), kInertia);
     if (!v) return std::nullopt;
     const Eigen::VectorXd& i = *v;
     if (i.size() == 3) {
@@ -88,12 +90,19 @@ Scenario loadFromNode(YAML::Node root,
 
   if (!root["duration_s"]) {
     check.error("duration_s", "required: the run length in seconds (a number > 0)");
-  } else if (const auto d = check.number(root["duration_s"], "duration_s", kPositive)) {
+  } else if (const auto d = check.number(root["duration_s"], "duration_s", kDuration)) {
     s.duration_s = *d;
   }
 
   // The controller's model (and gravity, rate_hz): the robot's.
   std::optional<dyn::Model> controller_model = rmc::robot::readRobotModel(root, base_directory, check, s);
+  if (s.duration_s > 0.0 && s.steps() < 1) {
+    std::ostringstream out;
+    out << "duration_s x rate_hz = " << s.duration_s * s.rate_hz
+        << " rounds to 0 steps: expected a run of at least 1 step (duration_s >= " << 0.5 / s.rate_hz
+        << " s at rate_hz " << s.rate_hz << " Hz)";
+    check.error("duration_s", out.str());
+  }
 
   // The plant: its URDF (default: the robot's), payload, friction, disturbance and initial state.
   const YAML::Node plant = root["plant"];
@@ -174,11 +183,11 @@ Scenario loadFromNode(YAML::Node root,
         }
         if (!payload["mass"]) {
           check.error("plant.payload.mass", "required: the payload mass in kg (a number >= 0)");
-        } else if (const auto m = check.number(payload["mass"], "plant.payload.mass", kNonNegative)) {
+        } else if (const auto m = check.number(payload["mass"], "plant.payload.mass", kMass)) {
           s.payload.mass = *m;
         }
         if (payload["com"]) {
-          if (const auto c = check.numbers(payload["com"], "plant.payload.com", 3)) s.payload.com = *c;
+          if (const auto c = check.numbers(payload["com"], "plant.payload.com", 3, kLength)) s.payload.com = *c;
         }
         if (payload["inertia"]) {
           if (const auto i = readInertia(payload["inertia"], "plant.payload.inertia", check))
@@ -189,22 +198,22 @@ Scenario loadFromNode(YAML::Node root,
     if (const YAML::Node friction = plant["friction"]) {
       if (check.map(friction, "plant.friction", {"viscous", "coulomb"})) {
         if (friction["viscous"])
-          perJoint(friction["viscous"], "plant.friction.viscous", kNonNegative, s.viscous_friction);
+          perJoint(friction["viscous"], "plant.friction.viscous", kNonNegativeTorque, s.viscous_friction);
         if (friction["coulomb"])
-          perJoint(friction["coulomb"], "plant.friction.coulomb", kNonNegative, s.coulomb_friction);
+          perJoint(friction["coulomb"], "plant.friction.coulomb", kNonNegativeTorque, s.coulomb_friction);
       }
     }
     if (plant["disturbance_torque"]) {
-      perJoint(plant["disturbance_torque"], "plant.disturbance_torque", kAnyNumber, s.disturbance_torque);
+      perJoint(plant["disturbance_torque"], "plant.disturbance_torque", kTorque, s.disturbance_torque);
     }
     if (plant["disturbance_start_s"]) {
       if (const auto t =
-              check.number(plant["disturbance_start_s"], "plant.disturbance_start_s", kNonNegative)) {
+              check.number(plant["disturbance_start_s"], "plant.disturbance_start_s", kTime)) {
         s.disturbance_start_s = *t;
       }
     }
-    if (plant["initial_q"]) perJoint(plant["initial_q"], "plant.initial_q", kAnyNumber, s.initial_q);
-    if (plant["initial_qd"]) perJoint(plant["initial_qd"], "plant.initial_qd", kAnyNumber, s.initial_qd);
+    if (plant["initial_q"]) perJoint(plant["initial_q"], "plant.initial_q", kPosition, s.initial_q);
+    if (plant["initial_qd"]) perJoint(plant["initial_qd"], "plant.initial_qd", kVelocity, s.initial_qd);
   }
   if (plant_model && s.payload.present) {
     const int frame = plant_model->frameIndex(s.payload.link);
@@ -311,8 +320,19 @@ Eigen::VectorXd truePlantParameters(const Scenario& scenario) {
 
 RunRecord runScenario(const Scenario& scenario) { return runScenario(scenario, RunOptions{}); }
 
+std::string checkSimSteps(const Scenario& scenario) {
+  const long steps = scenario.steps();
+  if (steps >= 1 && steps <= kMaxSimSteps) return {};
+  std::ostringstream out;
+  out << "duration_s " << scenario.duration_s << " s x rate_hz " << scenario.rate_hz << " Hz = " << steps
+      << " steps: expected 1.." << kMaxSimSteps
+      << " steps per rmc sim run (its record is kept in memory; rmc launch streams up to 10000000)";
+  return out.str();
+}
+
 RunRecord runScenario(const Scenario& scenario, const RunOptions& run) {
   if (!scenario.scheme) throw std::invalid_argument("scenario has no scheme");
+  if (std::string e = checkSimSteps(scenario); !e.empty()) throw std::invalid_argument(e);
   Plant plant = makePlant(scenario);
   std::unique_ptr<ctl::ControlLaw> law =
       scenario.scheme->make_control_law(scenario.controller_model, scenario.gains);

@@ -42,6 +42,18 @@ struct Bound {
 inline const Bound kAnyNumber{};
 inline const Bound kNonNegative{0.0, false};
 inline const Bound kPositive{0.0, true};
+// Plausible ranges (issue 10: a number that passes its sign check but no physical meaning, 1e308 kg, 1e30 rad,
+// makes a run whose states overflow). Documented with every key in docs/sim.md and docs/robot.md.
+inline const Bound kPosition{-1000.0, false, 1000.0};      // joint positions, trajectory targets [rad | m]
+inline const Bound kVelocity{-1000.0, false, 1000.0};      // joint velocities [rad/s | m/s]
+inline const Bound kTorque{-1e4, false, 1e4};              // torques, disturbances [N m | N]
+inline const Bound kNonNegativeTorque{0.0, false, 1e4};    // friction [N m s/rad, N m]
+inline const Bound kMass{0.0, false, 1000.0};              // [kg]
+inline const Bound kLength{-10.0, false, 10.0};            // offsets [m]
+inline const Bound kTime{0.0, false, 1e6};                 // start times, dwells [s]
+inline const Bound kDuration{0.0, true, 1e6};              // motion times, run lengths [s]
+inline const Bound kRate{1.0, false, 1e5};                 // control rates [Hz]
+inline const Bound kFrequency{0.0, false, 1e4};            // sine frequencies [Hz]
 
 // yaml-cpp also decodes .inf and .nan; Bound::accepts rejects them.
 bool decodeNumber(const YAML::Node& node, double& out);

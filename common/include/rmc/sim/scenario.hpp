@@ -56,6 +56,13 @@ struct Scenario : rmc::robot::RobotConfig {
 
 using ScenarioOptions = rmc::robot::RobotOptions;
 
+// rmc sim keeps its run record in memory (about 1.4 kB per step for panda with an adaptive scheme): at most this
+// many steps per run (1000 s at 1 kHz, about 1.4 GB). `rmc launch` streams its record and allows 10 000 000
+// (services/recorder/recorder.hpp, kMaxRunSteps).
+inline constexpr long kMaxSimSteps = 1'000'000;
+// "" or why the scenario's run is too long for rmc sim (naming duration_s and rate_hz and what is allowed).
+std::string checkSimSteps(const Scenario& scenario);
+
 // Throws ScenarioError listing every problem.
 Scenario loadScenarioFile(const std::string& path, const ScenarioOptions& options = {});
 // `base_directory`: where relative URDF paths are looked up first (then the current directory).
