@@ -62,7 +62,7 @@ TEST(RobotFile, EveryProblemAtOnceNamingTheKey) {
       "controller: {scheme: no_such_scheme}\n"
       "trajectory: {max_acceleration: [1, 2]}\n"
       "driver: {options: 3}\n");
-  EXPECT_TRUE(hasError(errors, "rate_hz: expected a number >= 1 and <= 100000, got \"-1\"")) << ::testing::PrintToString(errors);
+  EXPECT_TRUE(hasError(errors, "rate_hz: expected a number >= 1 and <= 1e+06, got \"-1\"")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "plnat: unknown key")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "controller.scheme: unknown scheme \"no_such_scheme\"")) << ::testing::PrintToString(errors);
   EXPECT_TRUE(hasError(errors, "trajectory.max_acceleration: expected a number >= 0 or a list of 7 numbers"))

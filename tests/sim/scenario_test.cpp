@@ -297,7 +297,7 @@ estimator: {initial: maybe}
 )");
   const std::vector<std::string> expected{
       "duration_s: expected a number > 0 and <= 1e+06, got \"-1\"",
-      "rate_hz: expected a number >= 1 and <= 100000, got \"fast\"",
+      "rate_hz: expected a number >= 1 and <= 1e+06, got \"fast\"",
       "colour: unknown key (expected one of: robot, ",
       "plant.paylod: unknown key",
       "plant.payload.mass: expected a number >= 0 and <= 1000, got \"heavy\"",

@@ -52,7 +52,7 @@ inline const Bound kMass{0.0, false, 1000.0};              // [kg]
 inline const Bound kLength{-10.0, false, 10.0};            // offsets [m]
 inline const Bound kTime{0.0, false, 1e6};                 // start times, dwells [s]
 inline const Bound kDuration{0.0, true, 1e6};              // motion times, run lengths [s]
-inline const Bound kRate{1.0, false, 1e5};                 // control rates [Hz]
+inline const Bound kRate{1.0, false, 1e6};                 // control rates [Hz] (real time: at most 10 kHz, rmc launch)
 inline const Bound kFrequency{0.0, false, 1e4};            // sine frequencies [Hz]
 
 // yaml-cpp also decodes .inf and .nan; Bound::accepts rejects them.
