@@ -366,7 +366,8 @@ rmc::rt::RealTimeReport applyServiceRealTime(const CommonOptions& options, std::
 void warnIfUnsecured(const ServiceSetup& setup) {
   if (setup.participant.backend == "inprocess" || setup.participant.security.enabled()) return;
   spdlog::warn("DDS Security is off: on this domain any participant can publish joint_state, setpoint, "
-               "torque_command and safety_request; the checks of rmc refuse invalid samples and unknown writers "
+               "torque_command, goal, safety_request and parameter_request; the checks of rmc refuse invalid samples "
+               "and unknown writers "
                "but cannot tell an impersonator from the real service (README \"Security\": --security)");
 }
 

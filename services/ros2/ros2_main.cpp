@@ -299,6 +299,7 @@ int main(int argc, char** argv) {
   try {
     ServiceSetup setup = makeServiceSetup(options, rmc::transport::role::kCli);
     makeLogger(setup.instance, options.log_level);
+    warnIfUnsecured(setup);   // its goals reach the trajectory generator as an operator's would
     MirrorService service(setup, ros_dds);
     const int code = service.run(wait_subscribers);
     armShutdownWatchdog(3.0, code);

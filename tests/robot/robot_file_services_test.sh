@@ -26,6 +26,11 @@ tail -1 "$work/up.out" | grep -qx "computed_torque" || fail "controller.scheme i
 grep -q "no configured trajectory: holding the measured position" "$work/trajectory.err" ||
   fail "the trajectory generator did not hold the measured position"
 
+# Every service says at start that the domain is not secured (README "Security").
+for service in bridge trajectory controller; do
+  grep -q "DDS Security is off" "$work/$service.err" || fail "rmc-$service did not warn that DDS Security is off"
+done
+
 "$rmc" goal --quintic "$away" --duration 1 --wait --tolerance 0.01 --answer-timeout 20 "${ops[@]}" \
   >"$work/goal.out" 2>"$work/goal.err"
 code=$?
