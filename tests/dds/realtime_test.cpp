@@ -4,7 +4,8 @@
 //     restart: ACTIVE again without a torque jump.
 //   - hot standby: kill -9 of the strong controller: the bridge follows the standby without a stop.
 //   - garbage on torque_command and joint_state: rejected, counted; nothing non-finite or out of limits
-//     reaches the driver (joint_state.tau_measured is what the driver applied).
+//     reaches the driver (joint_state.tau_measured is what the driver applied); a rogue setpoint writer is not
+//     followed; a rogue's enable requests after an operator stop leave the robot stopped.
 // Times are counted in bridge steps (1 ms), which the shared 2-core CI machine disturbs less than wall time.
 #include <gtest/gtest.h>
 
@@ -355,7 +356,9 @@ TEST_P(RealTime, HotStandbyWithAnotherSchemeTakesOver) {
 // A hostile participant on the unsecured domain: garbage commands (NaN, +-inf, 1e300, wrong sizes, another
 // robot) from an unknown id and from an impersonator of the running controller's id, and fake joint states
 // with the bridge's own session. None of it reaches the driver, none of it stops the robot (it is not the
-// commanding controller), every service stays up and counts the refused samples.
+// commanding controller), every service stays up and counts the refused samples. Then a second setpoint writer
+// (the controller does not follow it) and, after an operator stop, a flood of enable requests from an issuer
+// not allowed (the robot stays in HOLD; a few safety events, not one per request).
 TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
   const int d = domain(138);
   Observer observer(dds(), d);
@@ -417,6 +420,120 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
               dds().c_str(), observer.status("bridge")->samples_rejected,
               observer.status("controller")->samples_rejected, observer.status("trajectory")->samples_rejected,
               observer.safety_events.size() - events_before);
+
+  // A rogue setpoint writer (issue 10 item 5): setpoints of the bridge's session for the coming steps, joint 3
+  // 1 rad from the trajectory (pick and place keeps it at 0). The controller follows the trajectory generator's
+  // writer: no command answers the rogue's q_d (torque_command.q_d is the setpoint the command answers), the
+  // robot stays ACTIVE, and the controller's status names the second setpoint writer.
+  tr::Subscriber<tr::TopicId::kTorqueCommand> commands(*observer.participant_, "panda",
+                                                       Observer::deepBestEffort(tr::TopicId::kTorqueCommand));
+  tr::Publisher<tr::TopicId::kSetpoint> rogue_setpoints(*observer.participant_, "panda",
+                                                        tr::qosFor(tr::TopicId::kSetpoint, tr::Mode::kRealTime));
+  ASSERT_TRUE(observer.waitFor([&] { return rogue_setpoints.matched() >= 2 && commands.matched() >= 1; }, 10s))
+      << "rogue setpoint writer matched " << rogue_setpoints.matched() << ", command reader " << commands.matched();
+  observer.waitFor([] { return false; }, 200ms);
+  const std::uint32_t controller_rejected = observer.status("controller")->samples_rejected;
+  const std::size_t setpoint_phase = observer.history.size();
+  tr::TorqueCommand seen{};
+  double worst_q_d3 = 0;
+  std::size_t answered = 0;
+  bool named = false;
+  auto drainCommands = [&] {
+    while (commands.take(seen)) {
+      if (seen.controller_id.view() != "controller" || seen.q_d.size() != 7) continue;   // the fuzzer's
+      worst_q_d3 = std::max(worst_q_d3, std::abs(seen.q_d[2]));
+      ++answered;
+    }
+  };
+  for (int round = 0; round < 300; ++round) {
+    observer.poll();
+    drainCommands();
+    if (const auto* c = observer.status("controller"))
+      named |= std::string(c->detail.c_str()).find("second setpoint writer") != std::string::npos;
+    const tr::JointState& latest = observer.history.back();
+    for (std::int64_t ahead = 1; ahead <= 2; ++ahead) {
+      tr::Setpoint sp{};
+      sp.robot.assign("panda");
+      sp.session = latest.session;
+      sp.step = latest.step + ahead;
+      sp.t = static_cast<double>(sp.step) * 1e-3;
+      std::vector<double> q_d(latest.q.data(), latest.q.data() + 7), zero(7, 0.0);
+      q_d[2] = 1.0;
+      sp.q_d.assign(q_d.data(), 7);
+      sp.qd_d.assign(zero.data(), 7);
+      sp.qdd_d.assign(zero.data(), 7);
+      rogue_setpoints.write(sp);
+    }
+    std::this_thread::sleep_for(2ms);
+  }
+  observer.waitFor([&] {
+    drainCommands();
+    const auto* c = observer.status("controller");
+    if (c) named |= std::string(c->detail.c_str()).find("second setpoint writer") != std::string::npos;
+    return c && named && c->samples_rejected > controller_rejected;
+  }, 3s);
+  drainCommands();
+  EXPECT_GT(answered, 100u) << "the controller's commands were not seen";
+  EXPECT_LT(worst_q_d3, 0.5) << "the controller answered the rogue's setpoint (joint 3 at 1 rad)";
+  EXPECT_TRUE(named) << "the controller's status never named the second setpoint writer: "
+                     << observer.status("controller")->detail.c_str();
+  EXPECT_GT(observer.status("controller")->samples_rejected, controller_rejected);
+  for (std::size_t i = setpoint_phase; i < observer.history.size(); ++i)
+    ASSERT_EQ(observer.history[i].supervisor_state, tr::supervisor::kActive) << "step " << observer.history[i].step;
+
+  // An operator stop, then a flood of enable requests from an issuer not in bridge.safety_requesters (issue 10
+  // item 7): the robot stays stopped (HOLD); the refusals are counted, and raise a few safety events, not one each.
+  tr::Publisher<tr::TopicId::kSafetyRequest> requests(*observer.participant_, "panda",
+                                                      tr::qosFor(tr::TopicId::kSafetyRequest, tr::Mode::kRealTime));
+  ASSERT_TRUE(observer.waitFor([&] { return requests.matched() >= 1; }, 10s)) << "safety_request writer not matched";
+  tr::SafetyRequest request{};
+  request.robot.assign("panda");
+  request.issuer.assign("operator");
+  request.request_id = 1;
+  request.request = tr::request::kStop;
+  request.detail.assign("test: operator stop");
+  ASSERT_TRUE(requests.write(request));
+  ASSERT_TRUE(observer.waitFor([&] { return observer.history.back().supervisor_state == tr::supervisor::kHold; }, 10s))
+      << "no HOLD after the operator's stop";
+  observer.waitFor([&] { return observer.status("bridge") != nullptr; }, 1500ms);   // a status after the stop
+  const std::uint32_t bridge_rejected = observer.status("bridge")->samples_rejected;
+  const std::size_t events_before_flood = observer.safety_events.size();
+  const std::size_t history_before_flood = observer.history.size();
+  request.issuer.assign("intruder");
+  request.request = tr::request::kEnable;
+  request.detail.assign("test: a rogue enable");
+  // The writer's keep-all history holds 64 (max_samples): a write that finds it full of unacknowledged requests
+  // fails after the vendor's blocking time (Fast DDS); the bridge must count every request that was written.
+  constexpr int kRogueRequests = 500;
+  std::uint32_t written = 0;
+  for (int i = 0; i < kRogueRequests; ++i) {
+    request.request_id = static_cast<std::uint32_t>(2 + i);
+    written += requests.write(request) ? 1 : 0;
+    if (i % 10 == 9) observer.poll();
+    std::this_thread::sleep_for(1ms);
+  }
+  EXPECT_GT(written, 64u);
+  const bool all_counted = observer.waitFor([&] {
+    return observer.status("bridge")->samples_rejected >= bridge_rejected + written;
+  }, 10s);
+  observer.waitFor([] { return false; }, 1500ms);   // the summary event a second after the last line
+  EXPECT_TRUE(all_counted) << "the bridge counted " << observer.status("bridge")->samples_rejected - bridge_rejected
+                           << " of " << written << " refused requests written";
+  for (std::size_t i = history_before_flood; i < observer.history.size(); ++i)
+    ASSERT_EQ(observer.history[i].supervisor_state, tr::supervisor::kHold)
+        << "step " << observer.history[i].step << ": a rogue enable re-armed the robot after an operator stop";
+  std::size_t refusal_events = 0;
+  for (std::size_t i = events_before_flood; i < observer.safety_events.size(); ++i) {
+    EXPECT_NE(observer.safety_events[i].to_state, tr::supervisor::kActive) << observer.safety_events[i].detail.c_str();
+    if (observer.safety_events[i].reason == tr::reason::kRejectedPeer) ++refusal_events;
+  }
+  EXPECT_GE(refusal_events, 1u) << "no safety event for the refused requests";
+  // 5 at once, then one per second (the flood lasts about 0.5-2 s here) and a summary after it.
+  EXPECT_LE(refusal_events, 15u) << "a safety event per refused request";
+  std::printf("[ measured ] %s: rogue setpoints: %zu commands, max |q_d[2]| %.3f rad; %u rogue enables written after "
+              "an operator stop: %u counted, %zu safety events, HOLD throughout\n",
+              dds().c_str(), answered, worst_q_d3, written,
+              observer.status("bridge")->samples_rejected - bridge_rejected, refusal_events);
   // Nobody crashed.
   EXPECT_TRUE(bridge.alive());
   EXPECT_TRUE(controller.alive());
