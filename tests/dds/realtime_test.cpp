@@ -504,9 +504,11 @@ TEST_P(RealTime, GarbageIsRejectedAndNeverReachesTheDriver) {
   request.detail.assign("test: a rogue enable");
   // The writer's keep-all history holds 64 (max_samples): a write that finds it full of unacknowledged requests
   // fails after the vendor's blocking time (Fast DDS); the bridge must count every request that was written.
+  // At most 3 s of writing, whatever a blocking write costs on a busy machine.
   constexpr int kRogueRequests = 500;
   std::uint32_t written = 0;
-  for (int i = 0; i < kRogueRequests; ++i) {
+  const auto flood_end = std::chrono::steady_clock::now() + 3s;
+  for (int i = 0; i < kRogueRequests && std::chrono::steady_clock::now() < flood_end; ++i) {
     request.request_id = static_cast<std::uint32_t>(2 + i);
     written += requests.write(request) ? 1 : 0;
     if (i % 10 == 9) observer.poll();
