@@ -24,7 +24,7 @@ target_link_libraries(rmc_driver_sim PRIVATE rmc::sim rmc::dynamics yaml-cpp rmc
 # What every service shares (options, status, logging), and the recorder used by `rmc launch`.
 # The services read a robot configuration (rmc::robot), never the simulation: rmc-controller, rmc-estimator and
 # rmc-trajectory hold no code of rmc::sim (ctest services.no_plant checks with nm).
-add_library(rmc_service_common common/service.cpp kit/kit.cpp kit/live_parameters.cpp)
+add_library(rmc_service_common common/service.cpp common/deployment_config.cpp kit/kit.cpp kit/live_parameters.cpp)
 target_include_directories(rmc_service_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rmc_service_common
   PUBLIC rmc::transport_all rmc_service_core rmc::rt rmc::robot rmc::control rmc::dynamics yaml-cpp CLI11::CLI11

@@ -87,6 +87,11 @@ target_include_directories(rmc_test_core PRIVATE ${PROJECT_SOURCE_DIR}/services)
 rmc_add_gtest(rmc_test_robot robot/robot_config_test.cpp)
 target_link_libraries(rmc_test_robot PRIVATE rmc::robot rmc::sim rmc_service_core)
 
+# The deployment config declared once (services/common/deployment_config.cpp): config/rmc.yaml generated from it.
+rmc_add_gtest(rmc_test_deployment_config services/deployment_config_test.cpp)
+target_link_libraries(rmc_test_deployment_config PRIVATE rmc_service_common rmc::safety)
+target_include_directories(rmc_test_deployment_config PRIVATE ${PROJECT_SOURCE_DIR}/services)
+
 # The recorder of `rmc launch` without DDS (services/recorder: RecordAssembler).
 rmc_add_gtest(rmc_test_recorder recorder/record_assembler_test.cpp)
 target_link_libraries(rmc_test_recorder PRIVATE rmc_recorder)

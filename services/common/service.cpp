@@ -1,5 +1,7 @@
 #include "service.hpp"
 
+#include "deployment_config.hpp"
+
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sched.h>
@@ -158,12 +160,15 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
 
   // transport: dds, domain, loopback_only, fastdds_shared_memory, estimate_deadline_periods,
   // lockstep_step_timeout_s, qos
-  std::string backend = "cyclonedds";   // the default: lower latency on every measurement here (README)
-  int domain = 0;
-  // Fast DDS shared memory off by default: after kill -9 of a peer, Fast DDS 2.9 SHM ports stalled the
-  // survivors (> 10 ms without commands) or stopped discovering restarted participants (tests/dds). UDP on
-  // loopback has about the same latency here.
-  bool loopback = false, shared_memory = false;
+  // The defaults are the deployment config's declarations (common/deployment_config.cpp): Cyclone DDS (lower
+  // latency on every measurement here, README), Fast DDS shared memory off (after kill -9 of a peer, Fast DDS 2.9
+  // SHM ports stalled the survivors or stopped discovering restarted participants, tests/dds).
+  std::string backend = deploymentDefault("transport.dds").as<std::string>();
+  int domain = deploymentDefault("transport.domain").as<int>();
+  bool loopback = deploymentDefault("transport.loopback_only").as<bool>();
+  bool shared_memory = deploymentDefault("transport.fastdds_shared_memory").as<bool>();
+  setup.qos_settings.estimate_deadline_periods = deploymentDefault("transport.estimate_deadline_periods").as<int>();
+  setup.qos_settings.lockstep_step_timeout_s = deploymentDefault("transport.lockstep_step_timeout_s").as<double>();
   std::vector<std::string> peers;
   std::string interface_address, discovery_server, keystore, enclave;
   bool security = false;
@@ -207,16 +212,15 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
                   if (!keystore.empty() && std::filesystem::path(keystore).is_relative())
                     keystore = (config_directory / keystore).string();
                 } else if (name == "enclave") enclave = item.second.IsNull() ? "" : item.second.as<std::string>();
-                else errors.push_back(where("security." + name) + ": unknown key, expected enabled, keystore or enclave");
+                else errors.push_back(where("security." + name) + ": unknown key, expected " +
+                                      deploymentKeyList("transport.security"));
               } catch (const YAML::Exception&) {
                 errors.push_back(where("security." + name) + ": wrong type");
               }
             }
           }
         } else if (key != "qos")
-          errors.push_back(where(key) + ": unknown key, expected dds, domain, loopback_only, fastdds_shared_memory, "
-                                        "estimate_deadline_periods, lockstep_step_timeout_s, peers, interface, "
-                                        "fastdds_discovery_server, security or qos");
+          errors.push_back(where(key) + ": unknown key, expected " + deploymentKeyList("transport"));
       } catch (const YAML::Exception&) {
         errors.push_back(where(key) + ": wrong type (\"" + (value.IsScalar() ? value.Scalar() : "a map or list") + "\")");
       }

@@ -150,7 +150,7 @@ SafetySupervisor::SafetySupervisor(const rmc::dynamics::Model& model, Supervisor
   }
   effort_ = perJoint(config_.effort_limits, model_effort, "effort_limits", model_);
   stop_deceleration_ =
-      perJoint(config_.stop_deceleration, Eigen::VectorXd::Constant(n, 10.0), "stop_deceleration", model_);
+      perJoint(config_.stop_deceleration, Eigen::VectorXd::Constant(n, kDefaultStopDeceleration), "stop_deceleration", model_);
   collision_threshold_ =
       perJoint(config_.collision_threshold, Eigen::VectorXd::Constant(n, kDefaultCollisionThreshold),
                "collision_threshold", model_);

@@ -42,9 +42,15 @@ namespace rmc::safety {
 
 class BlackBox;
 
+// STOPPING's deceleration of every joint unless configured [rad/s^2].
+inline constexpr double kDefaultStopDeceleration = 10.0;
+
+// The fields' defaults are the bridge's (bridgeSupervisorDefaults and the deployment config's declarations,
+// services/common/deployment_config.cpp, agree; a test checks them) except command_timeout_s and max_torque_rate,
+// which the bridge sets from its period and mode.
 struct SupervisorConfig {
   Eigen::VectorXd effort_limits;          // [N m]; empty = the model's (unknown ones: fallback_effort)
-  double fallback_effort = 100.0;         // for joints whose URDF effort limit is unknown (0)
+  double fallback_effort = 1000.0;        // for joints whose URDF effort limit is unknown (0)
   double max_torque_rate = 0.0;           // [N m / s] per joint, 0 = off
   Eigen::VectorXd stop_deceleration;      // [rad/s^2]; empty = 10 for every joint
   double stop_gain = 50.0;                // [1/s] a = -stop_gain qd, clamped to stop_deceleration
