@@ -418,3 +418,11 @@ add_test(NAME services.robot_file.cyclonedds
                  cyclonedds 199 ${CMAKE_CURRENT_BINARY_DIR}/robot_file)
 set_tests_properties(services.robot_file.cyclonedds PROPERTIES LABELS "robot;dds;multiprocess;realtime" TIMEOUT 180
                      RUN_SERIAL TRUE ENVIRONMENT "RMC_RT_PRIORITY=40" FIXTURES_REQUIRED dds_shm)
+
+# The reference deployment config changes nothing (issue 12 part 4): a lockstep launch with --config config/rmc.yaml
+# writes the same run record, byte for byte, as one without (domain 203).
+add_test(NAME config.reference_changes_nothing
+         COMMAND sh -c "set -e; s=$1/config/scenarios/planar2_pd_gravity.yaml; o=\"--lockstep --dds cyclonedds --loopback --domain 203 --duration 0.3\"; mkdir -p $2; $0 launch $s $o --out $2/plain.csv 2>$2/plain.log; $0 launch $s $o --config $1/config/rmc.yaml --out $2/config.csv 2>$2/config.log; cmp $2/plain.csv $2/config.csv; echo same: $(wc -l < $2/plain.csv) lines"
+                 $<TARGET_FILE:rmc> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/config_reference)
+set_tests_properties(config.reference_changes_nothing PROPERTIES LABELS "dds;multiprocess;config" TIMEOUT 120
+                     FIXTURES_REQUIRED dds_shm)

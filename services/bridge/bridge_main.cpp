@@ -35,6 +35,7 @@
 #include <random>
 #include <thread>
 
+#include "../common/deployment_config.hpp"
 #include "../kit/kit.hpp"
 #include "bridge_parameters.hpp"
 #include "rmc/bridge/bridge_core.hpp"
@@ -100,7 +101,8 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
     if (key == "driver_options") continue;   // passed to the driver as YAML (DriverConfig::options_yaml)
     if (key == "black_box_dir") {   // relative to the config file, as its other paths
       try {
-        if (options.black_box_dir.empty()) {
+        if (options.black_box_dir.empty() && !entry.second.IsNull() && !entry.second.as<std::string>().empty()) {
+          // ("" is the reference config's default: no black box)
           std::filesystem::path dir = entry.second.as<std::string>();
           if (dir.is_relative() && !setup.config_name.empty())
             dir = std::filesystem::path(setup.config_name).parent_path() / dir;
@@ -117,7 +119,7 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       continue;
     }
     if (key != "supervisor") {
-      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected driver, driver_options, controllers, safety_requesters, black_box_dir or supervisor");
+      errors.push_back(setup.config_name + ": bridge." + key + ": unknown key, expected " + deploymentKeyList("bridge"));
       continue;
     }
     for (const auto& field : entry.second) {
@@ -157,7 +159,9 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
       double ms = 0;
       if (name == "max_torque_rate") number(c.max_torque_rate, 0);
       else if (name == "stop_deceleration") perJoint(c.stop_deceleration);
-      else if (name == "effort_limits") perJoint(c.effort_limits);
+      else if (name == "effort_limits") {
+        if (!(v.IsSequence() && v.size() == 0)) perJoint(c.effort_limits);   // []: the URDF's (the default)
+      }
       else if (name == "stop_gain") number(c.stop_gain, 0);
       else if (name == "fallback_effort") number(c.fallback_effort, 0);
       else if (name == "stop_velocity_tolerance") number(c.stop_velocity_tolerance, 0);
@@ -176,10 +180,7 @@ br::SupervisorConfig supervisorConfig(const ServiceSetup& setup, std::string& dr
         c.reactivate_delay_s = ms * 1e-3;
       }
       else
-        errors.push_back(where + ": unknown key, expected max_torque_rate, stop_deceleration, effort_limits, stop_gain, "
-                                 "stop_velocity_tolerance, hold_kp, hold_kd, command_timeout_ms, check_position_limits, "
-                                 "check_velocity_limits, position_limit_margin, velocity_limit_factor, auto_enable or "
-                                 "reactivate_delay_ms");
+        errors.push_back(where + ": unknown key, expected " + deploymentKeyList("bridge.supervisor"));
     }
   }
   return c;
@@ -247,7 +248,8 @@ class BridgeService {
     // The driver's options: bridge.driver_options of the config, else the robot file's driver.options; the sim
     // driver started with a scenario gets that scenario (its plant) and the --set overrides.
     driver_config_.config_directory = setup.robot_config.directory;
-    if (setup.section && setup.section["driver_options"]) {
+    if (setup.section && setup.section["driver_options"] &&
+        !(setup.section["driver_options"].IsMap() && setup.section["driver_options"].size() == 0)) {   // {}: none
       driver_config_.options_yaml = YAML::Dump(setup.section["driver_options"]);
     } else if (setup.robot_config.driver.given && !setup.robot_config.driver.options_yaml.empty()) {
       driver_config_.options_yaml = setup.robot_config.driver.options_yaml;

@@ -17,6 +17,7 @@
 // the bridge's loss, a non-finite law output. Here it is fed from the data callbacks: the command of joint_state
 // k is computed and written on the vendor's receive thread as soon as the state arrives (one thread wake-up per
 // hop, as ddsperf's pong answers).
+#include "../common/deployment_config.hpp"
 #include "../kit/kit.hpp"
 #include "../kit/live_parameters.hpp"
 #include "rmc/core/controller_core.hpp"
@@ -208,7 +209,8 @@ int main(int argc, char** argv) {
       },
       [&](const ServiceSetup& setup, const CommonOptions&) {
         if (strength < 0)
-          strength = setup.section && setup.section["strength"] ? setup.section["strength"].as<int>() : 100;
+          strength = setup.section && setup.section["strength"] ? setup.section["strength"].as<int>()
+                                                                 : deploymentDefault("controller.strength").as<int>();
         const rmc::control::SchemeDefinition* scheme = nullptr;
         if (!scheme_id.empty() && !(scheme = rmc::control::findScheme(scheme_id))) {
           spdlog::error("--scheme: unknown scheme \"{}\" (rmc sim --list-schemes lists them)", scheme_id);
