@@ -81,7 +81,10 @@ Data::Data(const Model& model) {
   articulated_d = Eigen::VectorXd::Zero(ni);
   articulated_inverse_d = Eigen::VectorXd::Zero(ni);
   articulated_small_u = Eigen::VectorXd::Zero(ni);
-  body_jacobian_columns.resize(n * n);
+  regressor_stride = ni + (ni & 1);   // even: the pairs of regressor.cpp read one column past an odd count
+  regressor_columns = Eigen::VectorXd::Zero(6 * regressor_stride * ni);
+  regressor_depth.assign(n, 0);
+  regressor_path.assign(n, 0);
   regressor_motion.resize(n);
   tau = Eigen::VectorXd::Zero(ni);
   nle = Eigen::VectorXd::Zero(ni);

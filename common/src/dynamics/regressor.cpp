@@ -1,11 +1,14 @@
 #include "rmc/dynamics/regressor.hpp"
 
 #include "joint.hpp"
+#include "kernels.hpp"
 #include "rmc/dynamics/inertial_parameters.hpp"
 
 namespace rmc::dynamics {
 
 namespace {
+
+using detail::SV;
 
 // n_I = I_O a + 1/2 w x (I_O r) + 1/2 r x (I_O w) as a 3x6 matrix acting on [I_xx, I_xy, I_yy, I_xz, I_yz, I_zz],
 // written out with m_ij = 1/2 (r_i w_j + w_i r_j) (each column is E_p a + 1/2 w x E_p r + 1/2 r x E_p w for the
@@ -50,6 +53,176 @@ struct BodyBlock {
   const Eigen::Matrix<double, 3, 6> moment_from_inertia;
 };
 
+
+// Two doubles in one SSE2 register (GCC/Clang vector extension, as in crba.cpp): the ancestors j of body k are
+// handled two at a time, one in each lane.
+typedef double Pair __attribute__((vector_size(16)));
+
+RMC_KERNEL Pair splat(double x) { return Pair{x, x}; }
+RMC_KERNEL Pair loadPair(const double* p) {
+  Pair r;
+  __builtin_memcpy(&r, p, sizeof r);
+  return r;
+}
+RMC_KERNEL void storePair(double* p, const Pair& v) { __builtin_memcpy(p, &v, sizeof v); }
+
+// The coefficients of a row s^T K_k of body k (derivation below), for s = (s_w, s_u) in body coordinates:
+//   [m]    g . s_u                                  g = b + w x u_r
+//   [h]    g x s_w + B s_u                          B = -[al]x + w w_r^T - (w . w_r) 1
+//   [I_O]  K^T s_w                                  K = momentFromRotationalInertia(al + 1/2 w x w_r, w, w_r)
+struct RowCoefficients {
+  detail::V3 g;
+  double b[3][3];
+  double k[3][6];
+};
+
+RMC_KERNEL RowCoefficients rowCoefficients(const detail::V3& w, const detail::V3& wr, const detail::V3& alpha,
+                                           const detail::V3& g) {
+  RowCoefficients out;
+  out.g = g;
+  const double wd = detail::dot(w, wr);
+  const double wv[3] = {w.x, w.y, w.z}, wrv[3] = {wr.x, wr.y, wr.z};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.b[r][c] = wv[r] * wrv[c];
+    out.b[r][r] -= wd;
+  }
+  out.b[0][1] += alpha.z, out.b[0][2] -= alpha.y;
+  out.b[1][0] -= alpha.z, out.b[1][2] += alpha.x;
+  out.b[2][0] += alpha.y, out.b[2][1] -= alpha.x;
+  const detail::V3 a = alpha + 0.5 * detail::cross(w, wr);
+  const double m11 = wr.x * w.x, m22 = wr.y * w.y, m33 = wr.z * w.z;
+  const double m12 = 0.5 * (wr.x * w.y + w.x * wr.y);
+  const double m13 = 0.5 * (wr.x * w.z + w.x * wr.z);
+  const double m23 = 0.5 * (wr.y * w.z + w.y * wr.z);
+  const double k[3][6] = {{a.x, a.y - m13, -m23, a.z + m12, m22 - m33, m23},
+                          {m13, a.x + m23, a.y, m33 - m11, a.z - m12, -m13},
+                          {-m12, m11 - m22, m12, a.x - m23, a.y + m13, a.z}};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 6; ++c) out.k[r][c] = k[r][c];
+  }
+  return out;
+}
+
+// Row k of Y, block k: s = S_k, which has one nonzero half (revolute (a, 0), prismatic (0, a)).
+template <int K>
+RMC_KERNEL void diagonalRow(const Model& model, std::size_t k, const RowCoefficients& rc, double* y, Eigen::Index n) {
+  const detail::Axis<K & 3> axis(model, k);
+  const detail::V3 a = axis.vector();
+  double row[10];
+  if constexpr (K >= 4) {
+    const detail::V3 ba{rc.b[0][0] * a.x + rc.b[0][1] * a.y + rc.b[0][2] * a.z,
+                        rc.b[1][0] * a.x + rc.b[1][1] * a.y + rc.b[1][2] * a.z,
+                        rc.b[2][0] * a.x + rc.b[2][1] * a.y + rc.b[2][2] * a.z};
+    row[0] = axis.project(rc.g);
+    row[1] = ba.x, row[2] = ba.y, row[3] = ba.z;
+    for (int c = 0; c < 6; ++c) row[4 + c] = 0.0;
+  } else {
+    const detail::V3 h = -axis.crossFrom(rc.g);  // g x a
+    row[0] = 0.0;
+    row[1] = h.x, row[2] = h.y, row[3] = h.z;
+    for (int c = 0; c < 6; ++c) row[4 + c] = axis.project(detail::V3{rc.k[0][c], rc.k[1][c], rc.k[2][c]});
+  }
+  for (int c = 0; c < 10; ++c) y[c * n] = row[c];
+}
+
+// Forward step for body k of joint kind K (X_k(q) already computed): v (angular part only: the blocks need no
+// more), v_r, a_r as in slotineLiTorque, then row k of block k and the rows of the ancestors.
+template <int K>
+RMC_BODY_STEP void regressorStep(const Model& model, Data& data, std::size_t k, double qd, double qd_r,
+                                 double qdd_r) {
+  const detail::Subspace<K> s(model, k);
+  const SpatialTransform& x = data.parent_transform[k];
+  const int parent = model.parent[k];
+  SV v, vr, ar;
+  int depth = 0;
+  if (parent < 0) {
+    v = SV{{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+    vr = v;
+    ar.ang = {0.0, 0.0, 0.0};
+    ar.lin = -detail::rotate(x.rotation, detail::load(model.gravity));
+    s.add(v, qd);
+    s.add(vr, qd_r);
+  } else {
+    const std::size_t p = static_cast<std::size_t>(parent);
+    depth = data.regressor_depth[p] + 1;
+    v.ang = detail::rotate(x.rotation, detail::load(data.velocity[p].angular));
+    v.lin = {0.0, 0.0, 0.0};
+    vr = detail::motionToChild(x, detail::load(data.reference_velocity[p]));
+    ar = detail::motionToChild(x, detail::load(data.acceleration[p]));
+    s.add(v, qd);
+    s.add(vr, qd_r);
+    s.addCross(ar, vr, qd);
+  }
+  s.add(ar, qdd_r);
+  data.regressor_depth[k] = depth;
+  data.regressor_path[static_cast<std::size_t>(depth)] = static_cast<int>(k);
+  detail::store(v.ang, data.velocity[k].angular);
+  detail::store(vr, data.reference_velocity[k]);
+  detail::store(ar, data.acceleration[k]);
+
+  const RowCoefficients rc = rowCoefficients(v.ang, vr.ang, ar.ang, ar.lin + detail::cross(v.ang, vr.lin));
+  const Eigen::Index n = model.num_bodies;
+  double* const y = data.Y.data() + 10 * static_cast<Eigen::Index>(k) * n;  // column 10 k
+  diagonalRow<K>(model, k, rc, y + static_cast<Eigen::Index>(k), n);
+
+  // J_k[:, d], the motion subspace of the ancestor at depth d expressed in body k, by depth level: level L holds
+  // the columns of the body of depth L on the current path (depth-first order: an ancestor's level is not
+  // overwritten before its subtree is done). Component c of column d at level L: (6 L + c) stride + d.
+  const Eigen::Index stride = data.regressor_stride;
+  double* const out = data.regressor_columns.data() + 6 * stride * depth;
+  // S_k at d = depth, after the pairs (the last pair of an odd count writes one column past them).
+  auto storeSubspace = [&] {
+    const detail::V3 a = s.axis.vector();
+    const double sv[6] = {K >= 4 ? 0.0 : a.x, K >= 4 ? 0.0 : a.y, K >= 4 ? 0.0 : a.z,
+                          K >= 4 ? a.x : 0.0, K >= 4 ? a.y : 0.0, K >= 4 ? a.z : 0.0};
+    for (int c = 0; c < 6; ++c) out[c * stride + depth] = sv[c];
+  };
+  if (depth == 0) {
+    storeSubspace();
+    return;
+  }
+  const double* const in = out - 6 * stride;
+  const Eigen::Matrix3d& e = x.rotation;
+  const Pair e00 = splat(e(0, 0)), e01 = splat(e(0, 1)), e02 = splat(e(0, 2));
+  const Pair e10 = splat(e(1, 0)), e11 = splat(e(1, 1)), e12 = splat(e(1, 2));
+  const Pair e20 = splat(e(2, 0)), e21 = splat(e(2, 1)), e22 = splat(e(2, 2));
+  const Pair t0 = splat(x.translation[0]), t1 = splat(x.translation[1]), t2 = splat(x.translation[2]);
+  const Pair g0 = splat(rc.g.x), g1 = splat(rc.g.y), g2 = splat(rc.g.z);
+  Pair bm[3][3], km[3][6];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) bm[r][c] = splat(rc.b[r][c]);
+    for (int c = 0; c < 6; ++c) km[r][c] = splat(rc.k[r][c]);
+  }
+  const int* const path = data.regressor_path.data();
+  for (int d = 0; d < depth; d += 2) {
+    const Pair w0 = loadPair(in + d), w1 = loadPair(in + stride + d), w2 = loadPair(in + 2 * stride + d);
+    const Pair u0 = loadPair(in + 3 * stride + d) - (t1 * w2 - t2 * w1);
+    const Pair u1 = loadPair(in + 4 * stride + d) - (t2 * w0 - t0 * w2);
+    const Pair u2 = loadPair(in + 5 * stride + d) - (t0 * w1 - t1 * w0);
+    const Pair sw0 = e00 * w0 + e01 * w1 + e02 * w2;
+    const Pair sw1 = e10 * w0 + e11 * w1 + e12 * w2;
+    const Pair sw2 = e20 * w0 + e21 * w1 + e22 * w2;
+    const Pair su0 = e00 * u0 + e01 * u1 + e02 * u2;
+    const Pair su1 = e10 * u0 + e11 * u1 + e12 * u2;
+    const Pair su2 = e20 * u0 + e21 * u1 + e22 * u2;
+    storePair(out + d, sw0), storePair(out + stride + d, sw1), storePair(out + 2 * stride + d, sw2);
+    storePair(out + 3 * stride + d, su0), storePair(out + 4 * stride + d, su1), storePair(out + 5 * stride + d, su2);
+    Pair row[10];
+    row[0] = g0 * su0 + g1 * su1 + g2 * su2;
+    row[1] = (g1 * sw2 - g2 * sw1) + (bm[0][0] * su0 + bm[0][1] * su1 + bm[0][2] * su2);
+    row[2] = (g2 * sw0 - g0 * sw2) + (bm[1][0] * su0 + bm[1][1] * su1 + bm[1][2] * su2);
+    row[3] = (g0 * sw1 - g1 * sw0) + (bm[2][0] * su0 + bm[2][1] * su1 + bm[2][2] * su2);
+    for (int c = 0; c < 6; ++c) row[4 + c] = sw0 * km[0][c] + sw1 * km[1][c] + sw2 * km[2][c];
+    double* const y0 = y + path[d];
+    for (int c = 0; c < 10; ++c) y0[c * n] = row[c][0];
+    if (d + 1 < depth) {
+      double* const y1 = y + path[d + 1];
+      for (int c = 0; c < 10; ++c) y1[c * n] = row[c][1];
+    }
+  }
+  storeSubspace();
+}
+
 }  // namespace
 
 // Derivation (body k, body coordinates). The body force of the Slotine-Li recursion (see slotineLiTorque) is
@@ -58,74 +231,19 @@ struct BodyBlock {
 //   n = I_O (al + 1/2 w x w_r) + 1/2 [w x I_O w_r + w_r x I_O w] + h x (b + w x u_r)
 //   f = m (b + w x u_r) + al x h + w x (w_r x h),
 // i.e. f = K_k phi_k with a sparse 6x10 K_k. Row j of Y, block k, is S_j^T X_{j<-k}^T K_k = (J_k[:, j])^T K_k with
-// J_k[:, j] the motion subspace of joint j expressed in body k.
+// J_k[:, j] the motion subspace of joint j expressed in body k (RowCoefficients). J_k[:, j] = X_k J_parent[:, j]
+// for the ancestors, two of them at a time in SIMD lanes; every joint transform is computed first
+// (computeJointTransforms).
 const Eigen::MatrixXd& computeRegressor(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd_reference,
                                         const Eigen::Ref<const Eigen::VectorXd>& qdd_reference) {
-  using detail::index;
-  const int n = model.num_bodies;
-  const std::size_t nn = index(n);
-  for (int i = 0; i < n; ++i) {
-    const std::size_t k = index(i);
-    detail::slotineLiForwardStep(model, data, i, q[i], qd[i], qd_reference[i], qdd_reference[i]);
-    const SpatialTransform& x = data.parent_transform[k];
-    // The quantities of BodyBlock, kept in locals: this loop is the regressor's hot path.
-    const Eigen::Vector3d& w = data.velocity[k].angular;
-    const Eigen::Vector3d& wr = data.reference_velocity[k].angular;
-    const Eigen::Vector3d& alpha = data.acceleration[k].angular;
-    const Eigen::Vector3d linear_term = data.acceleration[k].linear + w.cross(data.reference_velocity[k].linear);
-    const double w_dot_wr = w.dot(wr);
-    const Eigen::Matrix<double, 3, 6> moment_from_inertia =
-        momentFromRotationalInertia(alpha + 0.5 * w.cross(wr), w, wr);
-
-    const Eigen::Index column = 10 * static_cast<Eigen::Index>(i);
-    // Joint i itself: S_i has one nonzero half, so its row is cheaper than parameterRow().
-    const Eigen::Vector3d& axis = model.axis[k];
-    if (model.isPrismatic(i)) {
-      data.Y(i, column) = axis.dot(linear_term);
-      data.Y.block<1, 3>(i, column + 1) = (axis.cross(alpha) + w * wr.dot(axis) - w_dot_wr * axis).transpose();
-      data.Y.block<1, 6>(i, column + 4).setZero();
-    } else {
-      data.Y(i, column) = 0.0;
-      data.Y.block<1, 3>(i, column + 1) = linear_term.cross(axis).transpose();
-      data.Y.block<1, 6>(i, column + 4).noalias() = axis.transpose() * moment_from_inertia;
-    }
-    data.body_jacobian_columns[k * nn + k] = detail::jointMotion(model, i, 1.0);
-    if (model.parent[k] < 0) continue;
-    const std::size_t p = index(model.parent[k]);
-    // Ancestors j: J_i[:, j] = X_i J_parent[:, j], used at once and kept for the descendants. Written per
-    // coefficient: this loop runs O(n d) times and Eigen's packet code for 3-vectors stalls on store forwarding.
-    const Eigen::Matrix3d& e = x.rotation;
-    const Eigen::Vector3d& t = x.translation;
-    const double g0 = linear_term[0], g1 = linear_term[1], g2 = linear_term[2];
-    for (int j = model.parent[k]; j >= 0; j = model.parent[index(j)]) {
-      const Motion& in = data.body_jacobian_columns[p * nn + index(j)];
-      const double w0 = in.angular[0], w1 = in.angular[1], w2 = in.angular[2];
-      const double u0 = in.linear[0] - (t[1] * w2 - t[2] * w1);
-      const double u1 = in.linear[1] - (t[2] * w0 - t[0] * w2);
-      const double u2 = in.linear[2] - (t[0] * w1 - t[1] * w0);
-      const double sw0 = e(0, 0) * w0 + e(0, 1) * w1 + e(0, 2) * w2;
-      const double sw1 = e(1, 0) * w0 + e(1, 1) * w1 + e(1, 2) * w2;
-      const double sw2 = e(2, 0) * w0 + e(2, 1) * w1 + e(2, 2) * w2;
-      const double su0 = e(0, 0) * u0 + e(0, 1) * u1 + e(0, 2) * u2;
-      const double su1 = e(1, 0) * u0 + e(1, 1) * u1 + e(1, 2) * u2;
-      const double su2 = e(2, 0) * u0 + e(2, 1) * u1 + e(2, 2) * u2;
-      Motion& out = data.body_jacobian_columns[k * nn + index(j)];
-      out.angular << sw0, sw1, sw2;
-      out.linear << su0, su1, su2;
-      data.Y(j, column) = su0 * g0 + su1 * g1 + su2 * g2;
-      // s_w^T (h x .) + s_u^T (al x h + w x (w_r x h)) as a row in h:
-      // linear_term x s_w + s_u x al + w (w_r . s_u) - (w . w_r) s_u
-      const double wr_su = wr[0] * su0 + wr[1] * su1 + wr[2] * su2;
-      data.Y(j, column + 1) = g1 * sw2 - g2 * sw1 + su1 * alpha[2] - su2 * alpha[1] + w[0] * wr_su - w_dot_wr * su0;
-      data.Y(j, column + 2) = g2 * sw0 - g0 * sw2 + su2 * alpha[0] - su0 * alpha[2] + w[1] * wr_su - w_dot_wr * su1;
-      data.Y(j, column + 3) = g0 * sw1 - g1 * sw0 + su0 * alpha[1] - su1 * alpha[0] + w[2] * wr_su - w_dot_wr * su2;
-      for (int c = 0; c < 6; ++c) {
-        data.Y(j, column + 4 + c) =
-            sw0 * moment_from_inertia(0, c) + sw1 * moment_from_inertia(1, c) + sw2 * moment_from_inertia(2, c);
-      }
-    }
+  detail::computeJointTransforms(model, data, q);
+  for (int i = 0; i < model.num_bodies; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    detail::withJointKind(model, k, [&](auto kind) {
+      regressorStep<kind()>(model, data, k, qd[i], qd_reference[i], qdd_reference[i]);
+    });
   }
   return data.Y;
 }

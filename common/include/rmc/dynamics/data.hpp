@@ -47,8 +47,13 @@ struct Data {
   Eigen::VectorXd articulated_inverse_d;            // 1 / D_i (pass 3 multiplies: no division on its chain)
   Eigen::VectorXd articulated_small_u;              // u_i = tau_i - S_i^T p^A_i
 
-  // Regressor: body Jacobian columns, jacobian_columns[k * n + j] = S_j expressed in body k.
-  std::vector<Motion> body_jacobian_columns;
+  // Regressor: the motion subspaces of the ancestors of the bodies on the current depth-first path, by depth
+  // level (regressor.cpp), component c of the column of depth d at level L at (6 L + c) stride + d; depth and
+  // path (path[depth] = body) of the same pass.
+  Eigen::VectorXd regressor_columns;
+  Eigen::Index regressor_stride = 0;
+  std::vector<int> regressor_depth;
+  std::vector<int> regressor_path;
   std::vector<Motion> regressor_motion;             // J_k y of regressorTransposeTimes()
 
   // Results (n = dof, p = 10 n).
