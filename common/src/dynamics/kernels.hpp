@@ -378,47 +378,72 @@ inline void withJointKind(const Model& model, std::size_t k, F&& f) {
   }
 }
 
-// sin and cos of n angles at once: rmc::math::sinCos's arithmetic (the same operations in the same order, so
-// the same bits), with the quadrant selected by comparisons instead of a switch. The loop has no branch and
-// vectorises (two angles per SSE2 instruction); the quadrant switch of the scalar version mispredicted on
-// about one joint in four. Angles outside |x| < 1e5 (and NaN) take std::sin / std::cos afterwards, as there.
-inline void sinCosBatch(const double* __restrict angle,
-                        double* __restrict sin_out,
-                        double* __restrict cos_out,
-                        int n) {
+// sin and cos of angles two at a time (two doubles in one SSE2 register, GCC/Clang vector extension), for
+// angle[0 .. 2 pairs): rmc::math::sinCos's arithmetic (the same operations in the same order, so the same bits),
+// with the quadrant k mod 4 read from the low bits of the rounding-shifted x 2/pi (its integer part sits in the
+// low mantissa bits): odd quadrants swap sin and cos, quadrants 2, 3 negate sin, 1, 2 negate cos (sign-bit
+// xor, as the scalar version's negation). No branch: the scalar quadrant switch mispredicted on about one joint
+// in four. Returns false when some angle is outside |x| < 1e5 (or NaN); those the caller takes from std::sin /
+// std::cos, as sinCos does.
+typedef double SinCosPair __attribute__((vector_size(16)));
+typedef long long SinCosBits __attribute__((vector_size(16)));
+
+RMC_KERNEL bool sinCosPairs(const double* __restrict angle,
+                            double* __restrict sin_out,
+                            double* __restrict cos_out,
+                            int pairs) {
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
   constexpr double kPiOver2High = 1.57079632673412561417e+00;
   constexpr double kPiOver2Low = 6.07710050650619224932e-11;
   constexpr double kRoundingShift = 6755399441055744.0;
-  for (int i = 0; i < n; ++i) {
-    const double x = angle[i];
-    const double k = (x * kTwoOverPi + kRoundingShift) - kRoundingShift;
-    const double r = (x - k * kPiOver2High) - k * kPiOver2Low;
-    const double z = r * r;
-    const double s =
+  constexpr long long kSignBit = static_cast<long long>(0x8000000000000000ULL);
+  SinCosBits in_range = {-1, -1};
+  for (int i = 0; i < 2 * pairs; i += 2) {
+    SinCosPair x;
+    __builtin_memcpy(&x, angle + i, sizeof x);
+    const SinCosPair shifted = x * kTwoOverPi + kRoundingShift;
+    const SinCosPair k = shifted - kRoundingShift;
+    const SinCosPair r = (x - k * kPiOver2High) - k * kPiOver2Low;
+    const SinCosPair z = r * r;
+    const SinCosPair s =
         r + r * z *
                 (-1.66666666666666324348e-01 +
                  z * (8.33333333332248946124e-03 +
                       z * (-1.98412698298579493134e-04 +
                            z * (2.75573137070700676789e-06 +
                                 z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
-    const double poly =
+    const SinCosPair poly =
         z * (4.16666666666666019037e-02 +
              z * (-1.38888888888741095749e-03 +
                   z * (2.48015872894767294178e-05 +
                        z * (-2.75573143513906633035e-07 +
                             z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
-    const double half_z = 0.5 * z;
-    const double w = 1.0 - half_z;
-    const double c = w + (((1.0 - w) - half_z) + z * poly);
-    // k mod 4 from k - 4 round(k / 4) in {-2, -1, 0, 1, 2} (-2 and 2 are quadrant 2, -1 is quadrant 3).
-    const double m = k - 4.0 * ((k * 0.25 + kRoundingShift) - kRoundingShift);
-    const double mm = m * m;
-    const double sv = mm == 1.0 ? c : s;  // odd quadrant: swap
-    const double cv = mm == 1.0 ? s : c;
-    sin_out[i] = (m == -1.0 || mm == 4.0) ? -sv : sv;  // quadrants 2, 3
-    cos_out[i] = (m == 1.0 || mm == 4.0) ? -cv : cv;   // quadrants 1, 2
+    const SinCosPair half_z = 0.5 * z;
+    const SinCosPair w = 1.0 - half_z;
+    const SinCosPair c = w + (((1.0 - w) - half_z) + z * poly);
+    // Vector casts reinterpret the bits.
+    const SinCosBits quadrant = reinterpret_cast<SinCosBits>(shifted);
+    const SinCosBits sb = reinterpret_cast<SinCosBits>(s), cb = reinterpret_cast<SinCosBits>(c);
+    const SinCosBits swap = (sb ^ cb) & -(quadrant & 1);
+    const SinCosBits sin_bits = (sb ^ swap) ^ ((quadrant & 2) << 62);
+    const SinCosBits cos_bits = (cb ^ swap) ^ (((quadrant + 1) & 2) << 62);
+    __builtin_memcpy(sin_out + i, &sin_bits, sizeof sin_bits);
+    __builtin_memcpy(cos_out + i, &cos_bits, sizeof cos_bits);
+    const SinCosPair magnitude = reinterpret_cast<SinCosPair>(reinterpret_cast<SinCosBits>(x) & ~kSignBit);
+    in_range &= magnitude < 1e5;
   }
+  return (in_range[0] & in_range[1]) != 0;
+}
+
+// sin and cos of n angles (any n): sinCosPairs, then the odd last angle and the out-of-range ones from the
+// scalar functions.
+inline void sinCosBatch(const double* __restrict angle,
+                        double* __restrict sin_out,
+                        double* __restrict cos_out,
+                        int n) {
+  const bool in_range = sinCosPairs(angle, sin_out, cos_out, n / 2);
+  if (n % 2) rmc::math::sinCos(angle[n - 1], sin_out[n - 1], cos_out[n - 1]);
+  if (in_range) return;
   for (int i = 0; i < n; ++i) {
     if (!(std::abs(angle[i]) < 1e5)) {
       sin_out[i] = std::sin(angle[i]);
@@ -437,7 +462,15 @@ RMC_BODY_STEP void computeJointTransforms(const Model& model,
   const int n = model.num_bodies;
   double* angle = data.joint_angle.data();
   for (int i = 0; i < n; ++i) angle[i] = model.axis_sign[static_cast<std::size_t>(i)] * q[i];
-  sinCosBatch(angle, data.joint_sin.data(), data.joint_cos.data(), n);
+  // Data pads the three vectors to an even length (the padding angle stays 0).
+  if (!sinCosPairs(angle, data.joint_sin.data(), data.joint_cos.data(), (n + 1) / 2)) {
+    for (int i = 0; i < n; ++i) {
+      if (!(std::abs(angle[i]) < 1e5)) {
+        data.joint_sin[i] = std::sin(angle[i]);
+        data.joint_cos[i] = std::cos(angle[i]);
+      }
+    }
+  }
   for (int i = 0; i < n; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     withJointKind(model, k, [&](auto kind) {

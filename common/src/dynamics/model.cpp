@@ -57,9 +57,10 @@ Eigen::VectorXd Model::upperPositionLimits() const {
 Data::Data(const Model& model) {
   const auto n = static_cast<std::size_t>(model.num_bodies);
   const Eigen::Index ni = model.num_bodies;
-  joint_angle = Eigen::VectorXd::Zero(ni);
-  joint_sin = Eigen::VectorXd::Zero(ni);
-  joint_cos = Eigen::VectorXd::Ones(ni);
+  // Even length: computeJointTransforms takes sin/cos two angles at a time (kernels.hpp).
+  joint_angle = Eigen::VectorXd::Zero(ni + (ni & 1));
+  joint_sin = Eigen::VectorXd::Zero(ni + (ni & 1));
+  joint_cos = Eigen::VectorXd::Ones(ni + (ni & 1));
   parent_transform.resize(n);
   velocity.resize(n);
   acceleration.resize(n);

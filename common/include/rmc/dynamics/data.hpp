@@ -17,7 +17,7 @@ struct Data {
   explicit Data(const Model& model);
 
   // Per body, refreshed by every algorithm that takes q.
-  Eigen::VectorXd joint_angle, joint_sin, joint_cos;   // sign_i q_i and its sin, cos (revolute joints)
+  Eigen::VectorXd joint_angle, joint_sin, joint_cos;   // sign_i q_i and its sin, cos (revolute joints); even length
   std::vector<SpatialTransform> parent_transform;   // X_{lambda(i) -> i}(q)
   std::vector<Motion> velocity;                     // v_i, body coordinates
   std::vector<Motion> acceleration;                 // a_i (includes -gravity as base acceleration)
