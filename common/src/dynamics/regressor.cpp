@@ -70,33 +70,41 @@ RMC_KERNEL void storePair(double* p, const Pair& v) { __builtin_memcpy(p, &v, si
 //   [m]    g . s_u                                  g = b + w x u_r
 //   [h]    g x s_w + B s_u                          B = -[al]x + w w_r^T - (w . w_r) 1
 //   [I_O]  K^T s_w                                  K = momentFromRotationalInertia(al + 1/2 w x w_r, w, w_r)
+// Computed in both lanes of a Pair (the ancestor loop multiplies pairs by them; an operation on a pair costs one
+// instruction, as on a double, and broadcasting the 27 entries of B and K would cost more), lane 0 for the
+// joint's own row.
 struct RowCoefficients {
-  detail::V3 g;
-  double b[3][3];
-  double k[3][6];
+  Pair g[3];
+  Pair b[3][3];
+  Pair k[3][6];
 };
 
-RMC_KERNEL RowCoefficients rowCoefficients(const detail::V3& w, const detail::V3& wr, const detail::V3& alpha,
-                                           const detail::V3& g) {
+RMC_KERNEL RowCoefficients rowCoefficients(const detail::V3& w_in, const detail::V3& wr_in,
+                                           const detail::V3& alpha_in, const detail::V3& g_in) {
   RowCoefficients out;
-  out.g = g;
-  const double wd = detail::dot(w, wr);
-  const double wv[3] = {w.x, w.y, w.z}, wrv[3] = {wr.x, wr.y, wr.z};
+  const Pair w[3] = {splat(w_in.x), splat(w_in.y), splat(w_in.z)};
+  const Pair wr[3] = {splat(wr_in.x), splat(wr_in.y), splat(wr_in.z)};
+  const Pair alpha[3] = {splat(alpha_in.x), splat(alpha_in.y), splat(alpha_in.z)};
+  out.g[0] = splat(g_in.x), out.g[1] = splat(g_in.y), out.g[2] = splat(g_in.z);
+  const Pair wd = w[0] * wr[0] + w[1] * wr[1] + w[2] * wr[2];
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) out.b[r][c] = wv[r] * wrv[c];
+    for (int c = 0; c < 3; ++c) out.b[r][c] = w[r] * wr[c];
     out.b[r][r] -= wd;
   }
-  out.b[0][1] += alpha.z, out.b[0][2] -= alpha.y;
-  out.b[1][0] -= alpha.z, out.b[1][2] += alpha.x;
-  out.b[2][0] += alpha.y, out.b[2][1] -= alpha.x;
-  const detail::V3 a = alpha + 0.5 * detail::cross(w, wr);
-  const double m11 = wr.x * w.x, m22 = wr.y * w.y, m33 = wr.z * w.z;
-  const double m12 = 0.5 * (wr.x * w.y + w.x * wr.y);
-  const double m13 = 0.5 * (wr.x * w.z + w.x * wr.z);
-  const double m23 = 0.5 * (wr.y * w.z + w.y * wr.z);
-  const double k[3][6] = {{a.x, a.y - m13, -m23, a.z + m12, m22 - m33, m23},
-                          {m13, a.x + m23, a.y, m33 - m11, a.z - m12, -m13},
-                          {-m12, m11 - m22, m12, a.x - m23, a.y + m13, a.z}};
+  out.b[0][1] += alpha[2], out.b[0][2] -= alpha[1];
+  out.b[1][0] -= alpha[2], out.b[1][2] += alpha[0];
+  out.b[2][0] += alpha[1], out.b[2][1] -= alpha[0];
+  // a = al + 1/2 w x w_r
+  const Pair a0 = alpha[0] + 0.5 * (w[1] * wr[2] - w[2] * wr[1]);
+  const Pair a1 = alpha[1] + 0.5 * (w[2] * wr[0] - w[0] * wr[2]);
+  const Pair a2 = alpha[2] + 0.5 * (w[0] * wr[1] - w[1] * wr[0]);
+  const Pair m11 = wr[0] * w[0], m22 = wr[1] * w[1], m33 = wr[2] * w[2];
+  const Pair m12 = 0.5 * (wr[0] * w[1] + w[0] * wr[1]);
+  const Pair m13 = 0.5 * (wr[0] * w[2] + w[0] * wr[2]);
+  const Pair m23 = 0.5 * (wr[1] * w[2] + w[1] * wr[2]);
+  const Pair k[3][6] = {{a0, a1 - m13, -m23, a2 + m12, m22 - m33, m23},
+                        {m13, a0 + m23, a1, m33 - m11, a2 - m12, -m13},
+                        {-m12, m11 - m22, m12, a0 - m23, a1 + m13, a2}};
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 6; ++c) out.k[r][c] = k[r][c];
   }
@@ -109,18 +117,19 @@ RMC_KERNEL void diagonalRow(const Model& model, std::size_t k, const RowCoeffici
   const detail::Axis<K & 3> axis(model, k);
   const detail::V3 a = axis.vector();
   double row[10];
+  const detail::V3 g{rc.g[0][0], rc.g[1][0], rc.g[2][0]};
   if constexpr (K >= 4) {
-    const detail::V3 ba{rc.b[0][0] * a.x + rc.b[0][1] * a.y + rc.b[0][2] * a.z,
-                        rc.b[1][0] * a.x + rc.b[1][1] * a.y + rc.b[1][2] * a.z,
-                        rc.b[2][0] * a.x + rc.b[2][1] * a.y + rc.b[2][2] * a.z};
-    row[0] = axis.project(rc.g);
+    auto b = [&](int r, int c) { return rc.b[r][c][0]; };
+    const detail::V3 ba{b(0, 0) * a.x + b(0, 1) * a.y + b(0, 2) * a.z, b(1, 0) * a.x + b(1, 1) * a.y + b(1, 2) * a.z,
+                        b(2, 0) * a.x + b(2, 1) * a.y + b(2, 2) * a.z};
+    row[0] = axis.project(g);
     row[1] = ba.x, row[2] = ba.y, row[3] = ba.z;
     for (int c = 0; c < 6; ++c) row[4 + c] = 0.0;
   } else {
-    const detail::V3 h = -axis.crossFrom(rc.g);  // g x a
+    const detail::V3 h = -axis.crossFrom(g);  // g x a
     row[0] = 0.0;
     row[1] = h.x, row[2] = h.y, row[3] = h.z;
-    for (int c = 0; c < 6; ++c) row[4 + c] = axis.project(detail::V3{rc.k[0][c], rc.k[1][c], rc.k[2][c]});
+    for (int c = 0; c < 6; ++c) row[4 + c] = axis.project(detail::V3{rc.k[0][c][0], rc.k[1][c][0], rc.k[2][c][0]});
   }
   for (int c = 0; c < 10; ++c) y[c * n] = row[c];
 }
@@ -187,12 +196,9 @@ RMC_BODY_STEP void regressorStep(const Model& model, Data& data, std::size_t k, 
   const Pair e10 = splat(e(1, 0)), e11 = splat(e(1, 1)), e12 = splat(e(1, 2));
   const Pair e20 = splat(e(2, 0)), e21 = splat(e(2, 1)), e22 = splat(e(2, 2));
   const Pair t0 = splat(x.translation[0]), t1 = splat(x.translation[1]), t2 = splat(x.translation[2]);
-  const Pair g0 = splat(rc.g.x), g1 = splat(rc.g.y), g2 = splat(rc.g.z);
-  Pair bm[3][3], km[3][6];
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) bm[r][c] = splat(rc.b[r][c]);
-    for (int c = 0; c < 6; ++c) km[r][c] = splat(rc.k[r][c]);
-  }
+  const Pair g0 = rc.g[0], g1 = rc.g[1], g2 = rc.g[2];
+  const auto& bm = rc.b;
+  const auto& km = rc.k;
   const int* const path = data.regressor_path.data();
   for (int d = 0; d < depth; d += 2) {
     const Pair w0 = loadPair(in + d), w1 = loadPair(in + stride + d), w2 = loadPair(in + 2 * stride + d);
@@ -213,11 +219,16 @@ RMC_BODY_STEP void regressorStep(const Model& model, Data& data, std::size_t k, 
     row[2] = (g2 * sw0 - g0 * sw2) + (bm[1][0] * su0 + bm[1][1] * su1 + bm[1][2] * su2);
     row[3] = (g0 * sw1 - g1 * sw0) + (bm[2][0] * su0 + bm[2][1] * su1 + bm[2][2] * su2);
     for (int c = 0; c < 6; ++c) row[4 + c] = sw0 * km[0][c] + sw1 * km[1][c] + sw2 * km[2][c];
+    // Rows path[d] and path[d + 1]: adjacent in the column-major Y along a serial chain (one store per pair).
     double* const y0 = y + path[d];
-    for (int c = 0; c < 10; ++c) y0[c * n] = row[c][0];
-    if (d + 1 < depth) {
-      double* const y1 = y + path[d + 1];
-      for (int c = 0; c < 10; ++c) y1[c * n] = row[c][1];
+    if (d + 1 < depth && path[d + 1] == path[d] + 1) {
+      for (int c = 0; c < 10; ++c) storePair(y0 + c * n, row[c]);
+    } else {
+      for (int c = 0; c < 10; ++c) y0[c * n] = row[c][0];
+      if (d + 1 < depth) {
+        double* const y1 = y + path[d + 1];
+        for (int c = 0; c < 10; ++c) y1[c * n] = row[c][1];
+      }
     }
   }
   storeSubspace();
