@@ -62,40 +62,55 @@ RMC_KERNEL SV articulatedTimesSubspace(const Articulated& in, const detail::Axis
 // parent += X^T I X for a symmetric articulated inertia I of the child: rotate the blocks (A_r = E^T A E,
 // B_r = E^T B E, D_r = E^T D E), then shift the origin by p: B' = B_r + [p]x D_r,
 // A' = A_r + [p]x B_r^T - B' [p]x, D' = D_r.
+//
+// I = I^A - U U^T / D of an aligned joint has I S = 0, a zero row and column: revolute about axis k, row and column
+// k of A and row k of B; prismatic, row and column k of D and column k of B (the caller zeroes them). ZA, ZD
+// (-1: none) and ZBR, ZBC name them, and the rotations skip their terms (a product with 0.0 is not dropped by
+// the compiler: IEEE).
+template <int ZA, int ZBR, int ZBC, int ZD>
 RMC_KERNEL void addArticulatedToParent(const SpatialTransform& x, const Articulated& in, Matrix6d& parent) {
   const Eigen::Matrix3d& e = x.rotation;
   const V3 p = detail::load(x.translation);
-  // T = block E, then E^T T.
-  auto rotateBlock = [&](const M3& block) {
+  // T = block E, then E^T T; Z: zero row and column (symmetric), ZR / ZC: zero row / column.
+  auto rotate = [&](const M3& block, auto zr, auto zc, bool symmetric) {
+    constexpr int kZr = decltype(zr)::value, kZc = decltype(zc)::value;
     M3 t, out;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) {
-        t.m[r][c] = block.m[r][0] * e(0, c) + block.m[r][1] * e(1, c) + block.m[r][2] * e(2, c);
+        double sum = 0.0;
+        bool first = true;
+        for (int k = 0; k < 3; ++k) {
+          if (r == kZr || k == kZc) continue;
+          const double term = block.m[r][k] * e(k, c);
+          sum = first ? term : sum + term;
+          first = false;
+        }
+        t.m[r][c] = sum;
       }
     }
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) out.m[r][c] = e(0, r) * t.m[0][c] + e(1, r) * t.m[1][c] + e(2, r) * t.m[2][c];
-    }
-    return out;
-  };
-  auto rotateSymmetric = [&](const M3& block) {
-    M3 t, out;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        t.m[r][c] = block.m[r][0] * e(0, c) + block.m[r][1] * e(1, c) + block.m[r][2] * e(2, c);
+      for (int c = symmetric ? r : 0; c < 3; ++c) {
+        double sum = 0.0;
+        bool first = true;
+        for (int k = 0; k < 3; ++k) {
+          if (k == kZr) continue;
+          const double term = e(k, r) * t.m[k][c];
+          sum = first ? term : sum + term;
+          first = false;
+        }
+        out.m[r][c] = sum;
       }
     }
-    for (int r = 0; r < 3; ++r) {
-      for (int c = r; c < 3; ++c) out.m[r][c] = e(0, r) * t.m[0][c] + e(1, r) * t.m[1][c] + e(2, r) * t.m[2][c];
-    }
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < r; ++c) out.m[r][c] = out.m[c][r];
+    if (symmetric) {
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < r; ++c) out.m[r][c] = out.m[c][r];
+      }
     }
     return out;
   };
-  const M3 ar = rotateSymmetric(in.a);
-  const M3 br = rotateBlock(in.b);
-  const M3 dr = rotateSymmetric(in.d);
+  const M3 ar = rotate(in.a, std::integral_constant<int, ZA>{}, std::integral_constant<int, ZA>{}, true);
+  const M3 br = rotate(in.b, std::integral_constant<int, ZBR>{}, std::integral_constant<int, ZBC>{}, false);
+  const M3 dr = rotate(in.d, std::integral_constant<int, ZD>{}, std::integral_constant<int, ZD>{}, true);
   // B' column c = B_r column c + p x (D_r column c).
   M3 bs;
   for (int c = 0; c < 3; ++c) {
@@ -197,13 +212,28 @@ RMC_BODY_STEP void abaBackwardStep(const Model& model, Data& data, std::size_t k
       reduced.d.m[r][c] = ia.d.m[r][c] - uls[r] * ulv[c];
     }
   }
+  constexpr int kAxis = (K & 3) < 3 ? (K & 3) : -1;
+  constexpr bool kRevolute = K < 4;
+  if constexpr (kAxis >= 0) {  // I^a S = 0 exactly (see addArticulatedToParent)
+    for (int j = 0; j < 3; ++j) {
+      if constexpr (kRevolute) {
+        reduced.a.m[kAxis][j] = reduced.a.m[j][kAxis] = 0.0;
+        reduced.b.m[kAxis][j] = 0.0;
+      } else {
+        reduced.d.m[kAxis][j] = reduced.d.m[j][kAxis] = 0.0;
+        reduced.b.m[j][kAxis] = 0.0;
+      }
+    }
+  }
   const SV c = detail::load(data.velocity_product[k]);
   const double ratio = small_u * inv_d;
   const SV bias{pa.ang + times(reduced.a, c.ang) + times(reduced.b, c.lin) + ratio * u.ang,
                 pa.lin + timesTransposed(reduced.b, c.ang) + times(reduced.d, c.lin) + ratio * u.lin};
   const SpatialTransform& x = data.parent_transform[k];
   const std::size_t p = static_cast<std::size_t>(parent);
-  addArticulatedToParent(x, reduced, data.articulated_inertia[p]);
+  constexpr int kZa = kRevolute ? kAxis : -1, kZd = kRevolute ? -1 : kAxis;
+  constexpr int kZbRow = kRevolute ? kAxis : -1, kZbCol = kRevolute ? -1 : kAxis;
+  addArticulatedToParent<kZa, kZbRow, kZbCol, kZd>(x, reduced, data.articulated_inertia[p]);
   const SV to_parent = detail::forceToParent(x, bias);
   Vector6d& parent_bias = data.articulated_bias[p];
   const SV sum{loadForce6(parent_bias).ang + to_parent.ang, loadForce6(parent_bias).lin + to_parent.lin};
