@@ -13,7 +13,8 @@
 
 namespace rmc::dynamics {
 
-// Result in data.Y.
+// Result in data.Y. Of the body velocities it writes only the angular parts (data.velocity[i].angular): the
+// blocks need no more.
 const Eigen::MatrixXd& computeRegressor(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd_reference,
