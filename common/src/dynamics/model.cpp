@@ -57,9 +57,10 @@ Eigen::VectorXd Model::upperPositionLimits() const {
 Data::Data(const Model& model) {
   const auto n = static_cast<std::size_t>(model.num_bodies);
   const Eigen::Index ni = model.num_bodies;
-  joint_angle = Eigen::VectorXd::Zero(ni);
-  joint_sin = Eigen::VectorXd::Zero(ni);
-  joint_cos = Eigen::VectorXd::Ones(ni);
+  // Even length: computeJointTransforms takes sin/cos two angles at a time (kernels.hpp).
+  joint_angle = Eigen::VectorXd::Zero(ni + (ni & 1));
+  joint_sin = Eigen::VectorXd::Zero(ni + (ni & 1));
+  joint_cos = Eigen::VectorXd::Ones(ni + (ni & 1));
   parent_transform.resize(n);
   velocity.resize(n);
   acceleration.resize(n);
@@ -81,7 +82,10 @@ Data::Data(const Model& model) {
   articulated_d = Eigen::VectorXd::Zero(ni);
   articulated_inverse_d = Eigen::VectorXd::Zero(ni);
   articulated_small_u = Eigen::VectorXd::Zero(ni);
-  body_jacobian_columns.resize(n * n);
+  regressor_stride = ni + (ni & 1);   // even: the pairs of regressor.cpp read one column past an odd count
+  regressor_columns = Eigen::VectorXd::Zero(6 * regressor_stride * ni);
+  regressor_depth.assign(n, 0);
+  regressor_path.assign(n, 0);
   regressor_motion.resize(n);
   tau = Eigen::VectorXd::Zero(ni);
   nle = Eigen::VectorXd::Zero(ni);
