@@ -56,8 +56,8 @@ RecorderSetup makeRecorderSetup(const CommonOptions& options);
 
 // Bounds of a distributed run (`rmc launch`, the recorder): the work per run is bounded, and what exceeds
 // it is refused before anything starts.
-//   kMaxRunSteps: at most 10 000 000 steps per run (2 h 46 min at 1 kHz); the same bound as the scenario
-//     loader's for `rmc sim`.
+//   kMaxRunSteps: at most 10 000 000 steps per run (2 h 46 min at 1 kHz): the record is streamed. rmc sim, which
+//     keeps its record in memory, allows 1 000 000 (rmc::sim::kMaxSimSteps).
 //   kMaxRealTimeRateHz: real time at most 10 kHz (every step is a DDS round trip through three processes,
 //     100 us or more on a quiet machine; the QoS deadlines are 2 periods).
 inline constexpr long kMaxRunSteps = 10'000'000;
