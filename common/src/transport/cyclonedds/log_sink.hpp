@@ -32,8 +32,9 @@ inline void sendCycloneLogToStderr() {
         ++c.suppressed;
         return;
       }
+      // Cyclone 0.10 passes the message without its timestamp and thread header (hdrsize is the header's size
+      // in its own buffer, not a prefix of `message`: erasing it cut the first 33 characters of every line).
       std::string text(data->message ? data->message : "", data->size);
-      if (data->hdrsize < text.size()) text.erase(0, data->hdrsize);   // the timestamp and thread header
       while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
       std::fprintf(stderr, "[cyclonedds] %s", text.c_str());
       if (c.suppressed > 0) std::fprintf(stderr, " (%lld more like it not shown)", c.suppressed);
