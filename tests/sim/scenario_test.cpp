@@ -446,3 +446,33 @@ TEST(ScenarioErrors, ANonFinitePlantStateEndsTheRunWithAnErrorNamingTheJoint) {
     EXPECT_NE(std::string(e.what()).find("of joint"), std::string::npos) << e.what();
   }
 }
+
+// Issue 10 items 12 and 13: every run has at least one step and rmc sim at most kMaxSimSteps; numbers beyond their
+// plausible range are refused naming the key and the range (they made states overflow or memory grow).
+TEST(ScenarioErrors, RunsOfZeroStepsAndBeyondTheBoundAreRefused) {
+  for (const char* duration : {"1e-12", "0.0004"}) {
+    const std::vector<std::string> errors = errorsOf(std::string(kMinimalPlanar2), {std::string("duration_s=") + duration});
+    EXPECT_TRUE(anyStartsWith(errors, "duration_s: duration_s x rate_hz = ")) << duration << "\n" << joinedErrors(errors);
+  }
+  Scenario s = load(std::string(kMinimalPlanar2));
+  EXPECT_EQ(rmc::sim::checkSimSteps(s), "");
+  s.duration_s = 2000.0;  // 2 000 000 steps at 1 kHz
+  EXPECT_NE(rmc::sim::checkSimSteps(s).find("expected 1..1000000 steps per rmc sim run"), std::string::npos)
+      << rmc::sim::checkSimSteps(s);
+  EXPECT_THROW(rmc::sim::runScenario(s), std::invalid_argument);
+  const std::vector<std::pair<std::string, std::string>> implausible = {
+      {"rate_hz=1e300", "rate_hz: expected a number >= 1 and <= 1e+06"},
+      {"rate_hz=1e-9", "rate_hz: expected a number >= 1 and <= 1e+06"},
+      {"duration_s=1e308", "duration_s: expected a number > 0 and <= 1e+06"},
+      {"gravity=[0,0,1e308]", "gravity[2]: expected a number >= -1000 and <= 1000"},
+      {"plant.payload={link: link2, mass: 1e308}", "plant.payload.mass: expected a number >= 0 and <= 1000"},
+      {"plant.friction.viscous=1e308", "plant.friction.viscous: expected a number >= 0 and <= 10000"},
+      {"plant.disturbance_torque=1e308", "plant.disturbance_torque: expected a number >= -10000 and <= 10000"},
+      {"plant.initial_q=1e30", "plant.initial_q: expected a number >= -1000 and <= 1000"},
+      {"trajectory.start_time_s=1e300", "trajectory.start_time_s: expected a number >= 0 and <= 1e+06"},
+  };
+  for (const auto& [set, message] : implausible) {
+    const std::vector<std::string> errors = errorsOf(std::string(kMinimalPlanar2), {set});
+    EXPECT_TRUE(anyStartsWith(errors, message)) << set << "\n" << joinedErrors(errors);
+  }
+}

@@ -311,7 +311,7 @@ void SafetySupervisor::updateObserver(const SupervisorInput& in) {
 const Eigen::VectorXd& SafetySupervisor::compensation() const {
   // STOPPING always compensates the live estimate: the joints follow their profiles and come to rest within
   // the bound, also against a contact that persists. HOLD after a collision uses the estimate from before the
-  // contact: the robot then yields to a persisting contact like the spring hold_kp M_ii instead of holding
+  // contact: the robot then yields to a persisting contact like the spring M(q_hold) hold_kp instead of holding
   // its place against it with the observer's integral action.
   return compensation_frozen_ && state_ == rmc::transport::supervisor::kHold ? frozen_compensation_
                                                                              : observer_.residual();
