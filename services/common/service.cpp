@@ -1,6 +1,7 @@
 #include "service.hpp"
 
 #include "deployment_config.hpp"
+#include "rmc/config/yaml_check.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -332,11 +333,7 @@ ServiceSetup makeServiceSetup(const CommonOptions& options, std::uint8_t role,
       tr::applyQosOverrides(setup.qos, transport["qos"], config_name + ": transport.qos", errors);
   }
   if (validate_section && setup.robot_config.scheme) validate_section(setup, errors);
-  if (!errors.empty()) {
-    std::string text;
-    for (const std::string& e : errors) text += (text.empty() ? "" : "\n") + e;
-    throw std::runtime_error(text);
-  }
+  if (!errors.empty()) throw std::runtime_error(rmc::config::joined(errors, "\n"));
 
   setup.participant.backend = backend;
   setup.participant.domain_id = domain;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "rmc/config/yaml_check.hpp"
 #include "rmc/core/controller_core.hpp"
 #include "rmc/core/input_check.hpp"
 #include "rmc/core/writer_follower.hpp"
@@ -87,11 +88,7 @@ RecorderSetup makeRecorderSetup(const CommonOptions& options) {
     for (std::string line; std::getline(lines, line);)
       if (std::find(errors.begin(), errors.end(), line) == errors.end()) errors.push_back(line);
   }
-  if (!errors.empty()) {
-    std::string text;
-    for (const std::string& e : errors) text += (text.empty() ? "" : "\n") + e;
-    throw std::runtime_error(text);
-  }
+  if (!errors.empty()) throw std::runtime_error(rmc::config::joined(errors, "\n"));
   return setup;
 }
 

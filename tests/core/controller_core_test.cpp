@@ -310,7 +310,9 @@ TEST_F(Fixture, ASecondSetpointOrEstimateWriterIsShownNamingTheTopicAndTheWriter
   for (std::int64_t k = 0; k < 300; ++k) {
     const std::int64_t now = k * kMs;
     ASSERT_TRUE(core.onSetpoint(setpoint(7, k, q), 2, now).accepted());
-    if (k >= 10) EXPECT_EQ(core.onSetpoint(setpoint(7, k + 1, rogue_target), 0xbad5e7, now).verdict, Verdict::kSecondWriter);
+    if (k >= 10) {
+      EXPECT_EQ(core.onSetpoint(setpoint(7, k + 1, rogue_target), 0xbad5e7, now).verdict, Verdict::kSecondWriter);
+    }
     ASSERT_TRUE(core.onJointState(jointState(7, k, q), 1, now).accepted());
     ASSERT_TRUE(core.step(now, command, diagnostics));
     ASSERT_NEAR(command.q_d[2], q[2], 1e-12) << "step " << k << ": followed the rogue's setpoint";

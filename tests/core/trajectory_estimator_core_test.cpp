@@ -395,7 +395,9 @@ TEST_F(Estimator, ASecondSetpointOrJointStateWriterIsShownNamingTheTopicAndTheWr
   for (std::int64_t k = 0; k < 300; ++k) {
     const std::int64_t now = k * kMs;
     ASSERT_TRUE(core.onSetpoint(setpoint(7, k, q), 2, now).accepted());
-    if (k >= 10) EXPECT_EQ(core.onSetpoint(setpoint(7, k, rogue), 0x5e7, now).verdict, Verdict::kSecondWriter);
+    if (k >= 10) {
+      EXPECT_EQ(core.onSetpoint(setpoint(7, k, rogue), 0x5e7, now).verdict, Verdict::kSecondWriter);
+    }
     ASSERT_TRUE(core.onJointState(jointState(7, k, q), 1, now).accepted());
     ASSERT_TRUE(core.step(now, out)) << "step " << k << ": " << core.detail().c_str();
     core.tick(now);
@@ -410,7 +412,9 @@ TEST_F(Estimator, ASecondSetpointOrJointStateWriterIsShownNamingTheTopicAndTheWr
     const std::int64_t now = k * kMs;
     core.onSetpoint(setpoint(7, k, q), 2, now);
     core.onJointState(jointState(7, k, q), 1, now);
-    if (k >= 1400) EXPECT_EQ(core.onJointState(jointState(7, k, rogue), 0x15, now).verdict, Verdict::kSecondWriter);
+    if (k >= 1400) {
+      EXPECT_EQ(core.onJointState(jointState(7, k, rogue), 0x15, now).verdict, Verdict::kSecondWriter);
+    }
     core.step(now, out);
     core.tick(now);
     if (k == 1399) {

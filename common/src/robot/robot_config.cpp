@@ -24,6 +24,32 @@ using rmc::trajectory::TrajectoryKind;
 using rmc::trajectory::trajectoryLimits;
 using rmc::trajectory::TrajectorySpec;
 
+std::optional<dyn::Model> loadUrdfFile(const std::string& file, const std::string& path, const std::string& where,
+                                       const std::string& base_directory, const Eigen::Vector3d& gravity,
+                                       const std::string& base_link, const std::string& tip_link, Checker& check,
+                                       std::vector<std::string>& warnings, std::string& resolved) {
+  const std::optional<std::string> found = resolveFile(file, base_directory);
+  if (!found) {
+    check.error(where, "file not found: \"" + file + "\" (looked in " +
+                           (base_directory.empty() ? std::string() : "\"" + base_directory + "\" and ") +
+                           "the current directory)");
+    return std::nullopt;
+  }
+  resolved = *found;
+  try {
+    dyn::ModelOptions options;
+    options.gravity = gravity;
+    options.base_link = base_link;
+    options.tip_link = tip_link;
+    dyn::Model model = dyn::buildModelFromUrdfFile(*found, options);
+    for (const std::string& w : model.warnings) warnings.push_back(path + ": " + *found + ": " + w);
+    return model;
+  } catch (const std::exception& e) {
+    check.error(path, e.what());
+    return std::nullopt;
+  }
+}
+
 namespace {
 
 std::optional<dyn::Model> loadUrdf(const YAML::Node& node,
@@ -54,26 +80,7 @@ std::optional<dyn::Model> loadUrdf(const YAML::Node& node,
     file = check.word(node, path, "a URDF file path (or a map with urdf, base, tip)");
   }
   if (!file) return std::nullopt;
-  const std::optional<std::string> found = resolveFile(*file, base_directory);
-  if (!found) {
-    check.error(where, "file not found: \"" + *file + "\" (looked in " +
-                          (base_directory.empty() ? std::string() : "\"" + base_directory + "\" and ") +
-                          "the current directory)");
-    return std::nullopt;
-  }
-  resolved = *found;
-  try {
-    dyn::ModelOptions options;
-    options.gravity = gravity;
-    options.base_link = base_link;
-    options.tip_link = tip_link;
-    dyn::Model model = dyn::buildModelFromUrdfFile(*found, options);
-    for (const std::string& w : model.warnings) warnings.push_back(path + ": " + *found + ": " + w);
-    return model;
-  } catch (const std::exception& e) {
-    check.error(path, e.what());
-    return std::nullopt;
-  }
+  return loadUrdfFile(*file, path, where, base_directory, gravity, base_link, tip_link, check, warnings, resolved);
 }
 
 // The `safety:` section: nested maps flattened to the keys of rmc::safety::safetySchema()

@@ -127,25 +127,9 @@ Scenario loadFromNode(YAML::Node root,
   }
   std::optional<dyn::Model> plant_model;
   if (plant_ok && plant && plant["urdf"]) {
-    const std::optional<std::string> file = check.word(plant["urdf"], "plant.urdf", "a URDF file path");
-    const std::optional<std::string> found = file ? resolveFile(*file, base_directory) : std::nullopt;
-    if (file && !found) {
-      check.error("plant.urdf", "file not found: \"" + *file + "\" (looked in " +
-                                    (base_directory.empty() ? std::string() : "\"" + base_directory + "\" and ") +
-                                    "the current directory)");
-    } else if (found) {
-      s.plant_urdf_path = *found;
-      try {
-        dyn::ModelOptions model_options;
-        model_options.gravity = s.gravity;
-        model_options.base_link = s.base_link;
-        model_options.tip_link = s.tip_link;
-        plant_model = dyn::buildModelFromUrdfFile(*found, model_options);
-        for (const std::string& w : plant_model->warnings) s.warnings.push_back("plant.urdf: " + *found + ": " + w);
-      } catch (const std::exception& e) {
-        check.error("plant.urdf", e.what());
-      }
-    }
+    if (const std::optional<std::string> file = check.word(plant["urdf"], "plant.urdf", "a URDF file path"))
+      plant_model = rmc::robot::loadUrdfFile(*file, "plant.urdf", "plant.urdf", base_directory, s.gravity, s.base_link,
+                                             s.tip_link, check, s.warnings, s.plant_urdf_path);
   } else if (controller_model) {
     plant_model = controller_model;
     s.plant_urdf_path = s.robot_path;

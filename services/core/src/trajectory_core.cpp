@@ -29,14 +29,18 @@ TrajectoryCore::TrajectoryCore(TrajectoryCoreConfig config) : config_(std::move(
 
 TrajectoryCore::~TrajectoryCore() = default;
 
-void TrajectoryCore::setDetail(const char* format, ...) {
+void TrajectoryCore::setBaseDetail(const char* format, va_list arguments) {
   char text[tr::Text::kCapacity + 1];
-  va_list arguments;
-  va_start(arguments, format);
   std::vsnprintf(text, sizeof text, format, arguments);
-  va_end(arguments);
   base_detail_.assignTruncated(text);
   composeDetail();
+}
+
+void TrajectoryCore::setDetail(const char* format, ...) {
+  va_list arguments;
+  va_start(arguments, format);
+  setBaseDetail(format, arguments);
+  va_end(arguments);
   ++status_version_;
 }
 
@@ -55,13 +59,10 @@ void TrajectoryCore::composeDetail() {
 // A goal's answer (the status detail `rmc goal` waits for) and its log lines: the first kGoalAnswerBurst at once,
 // then at most one per second; the detail always holds the newest answer, and tick() publishes one held back.
 bool TrajectoryCore::answerGoal(std::int64_t now_ns, const char* format, ...) {
-  char text[tr::Text::kCapacity + 1];
   va_list arguments;
   va_start(arguments, format);
-  std::vsnprintf(text, sizeof text, format, arguments);
+  setBaseDetail(format, arguments);
   va_end(arguments);
-  base_detail_.assignTruncated(text);
-  composeDetail();
   std::int64_t suppressed = 0;
   if (!goal_answers_.allow(now_ns, suppressed)) return false;
   if (suppressed > 0) spdlog::warn("goals: {} answers not logged since the last line ({} goals in all)", suppressed, goal_answers_.total());

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdarg>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -78,6 +79,7 @@ class TrajectoryCore {
   void holdMeasured(const char* why);
   void startConfigured();  // the configured trajectory from the measured position (first joint_state)
   void produce(std::int64_t step, double t);
+  void setBaseDetail(const char* format, va_list arguments);  // the detail before the second-writer note
   void setDetail(const char* format, ...) __attribute__((format(printf, 2, 3)));
   bool answerGoal(std::int64_t now_ns, const char* format, ...) __attribute__((format(printf, 3, 4)));
   void composeDetail();
